@@ -1,0 +1,8 @@
+//! ROS 1 bags (format v2.0): a streaming reader and a writer.
+
+pub mod reader;
+pub mod records;
+pub mod writer;
+
+pub use reader::Ros1BagReader;
+pub use writer::Ros1BagWriter;
