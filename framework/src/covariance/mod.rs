@@ -1,0 +1,145 @@
+//! The error-state covariance and every operation that changes it.
+//!
+//! Like OpenVINS's `StateHelper`, all changes to P go through this module:
+//! propagation of a subset of blocks, gated updates with compact Jacobians,
+//! augmentation and marginalisation. Each operation touches only the rows and
+//! columns of the blocks involved:
+//!
+//! | operation | work |
+//! |---|---|
+//! | propagate k of n dims | O(k³) per step, plus O(k² n) once per flush |
+//! | update, m rows over k dims | O(n k m + n² m) |
+//! | augment d dims from k dims | O(d k n) |
+//! | marginalise | O(n²) copies, no arithmetic |
+//!
+//! Propagation is deferred: the block being propagated (`P_aa`) is updated at
+//! every step, while the cross-covariance with everything else (`P_ab`, which
+//! evolves only as `Φ P_ab` because the other blocks do not move) waits for
+//! the product of the transitions and is brought up to date once, before any
+//! operation that reads it. docs/framework.md derives why this is exact.
+
+mod augment;
+mod propagate;
+mod update;
+
+pub use update::{UpdateForm, UpdateScratch};
+
+use crate::error::{FilterError, Result};
+use faer::Mat;
+
+/// A symmetric positive semi-definite error-state covariance.
+#[derive(Clone, Debug)]
+pub struct Covariance {
+    p: Mat<f64>,
+    pending: Option<propagate::Pending>,
+}
+
+impl Default for Covariance {
+    fn default() -> Self {
+        Covariance { p: Mat::zeros(0, 0), pending: None }
+    }
+}
+
+impl Covariance {
+    /// Dimension n of the (square) matrix.
+    pub fn dim(&self) -> usize {
+        self.p.nrows()
+    }
+
+    /// The full matrix, with any deferred propagation applied first.
+    pub fn matrix(&mut self) -> faer::MatRef<'_, f64> {
+        self.flush();
+        self.p.as_ref()
+    }
+
+    /// One entry, with any deferred propagation applied first.
+    pub fn get(&mut self, row: usize, col: usize) -> f64 {
+        self.flush();
+        self.p[(row, col)]
+    }
+
+    /// The diagonal. Valid without a flush: deferred propagation only delays cross terms.
+    pub fn diagonal(&self) -> Vec<f64> {
+        (0..self.dim()).map(|i| self.p[(i, i)]).collect()
+    }
+
+    /// The sub-matrix `P[rows, cols]` for index lists. Reads only what is up to date,
+    /// flushing when the request needs deferred cross terms.
+    pub fn select(&mut self, rows: &[usize], cols: &[usize]) -> Mat<f64> {
+        if let Some(p) = &self.pending {
+            let inside = |i: &usize| p.index.binary_search(i).is_ok();
+            let all_in = rows.iter().all(inside) && cols.iter().all(inside);
+            let all_out = rows.iter().all(|i| !inside(i)) && cols.iter().all(|i| !inside(i));
+            if !(all_in || all_out) {
+                self.flush();
+            }
+        }
+        Mat::from_fn(rows.len(), cols.len(), |i, j| self.p[(rows[i], cols[j])])
+    }
+
+    /// Checks that P is finite, symmetric to a relative `1e-9`, and has a
+    /// non-negative diagonal. (A full eigenvalue test is `min_eigenvalue`.)
+    pub fn check(&mut self) -> Result<()> {
+        self.flush();
+        let n = self.dim();
+        let scale = (0..n).map(|i| self.p[(i, i)].abs()).fold(0.0, f64::max).max(1e-300);
+        for j in 0..n {
+            for i in 0..n {
+                let v = self.p[(i, j)];
+                if !v.is_finite() {
+                    return Err(FilterError::NonFinite(format!("covariance entry ({i}, {j})")));
+                }
+                if (v - self.p[(j, i)]).abs() > 1e-9 * scale {
+                    return Err(FilterError::CovarianceBroken(format!("asymmetric at ({i}, {j})")));
+                }
+            }
+            if self.p[(j, j)] < -1e-12 * scale {
+                return Err(FilterError::CovarianceBroken(format!("negative variance {} at {j}", self.p[(j, j)])));
+            }
+        }
+        Ok(())
+    }
+
+    /// Smallest eigenvalue of P (O(n³); for tests and diagnostics).
+    pub fn min_eigenvalue(&mut self) -> f64 {
+        self.flush();
+        if self.dim() == 0 {
+            return 0.0;
+        }
+        match self.p.self_adjoint_eigenvalues(faer::Side::Lower) {
+            Ok(ev) => ev.into_iter().fold(f64::INFINITY, f64::min),
+            Err(_) => f64::NAN,
+        }
+    }
+
+    /// Makes P exactly symmetric by averaging it with its transpose.
+    pub(crate) fn symmetrize(&mut self) {
+        let n = self.dim();
+        for j in 0..n {
+            for i in (j + 1)..n {
+                let v = 0.5 * (self.p[(i, j)] + self.p[(j, i)]);
+                self.p[(i, j)] = v;
+                self.p[(j, i)] = v;
+            }
+        }
+    }
+
+    /// Removes the rows and columns `range` (marginalisation of a Gaussian is
+    /// deletion). Copies in place; no arithmetic.
+    pub(crate) fn remove(&mut self, range: std::ops::Range<usize>) {
+        self.flush();
+        let n = self.dim();
+        let d = range.len();
+        let src = |k: usize| if k < range.start { k } else { k + d };
+        for j in 0..n - d {
+            let sj = src(j);
+            for i in 0..n - d {
+                let si = src(i);
+                if si != i || sj != j {
+                    self.p[(i, j)] = self.p[(si, sj)];
+                }
+            }
+        }
+        self.p.truncate(n - d, n - d);
+    }
+}

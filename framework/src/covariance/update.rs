@@ -1,0 +1,213 @@
+//! The gated EKF update with a compact Jacobian.
+//!
+//! With `H_c` (m x k) the Jacobian over the k error-state columns at `index`:
+//!
+//! ```text
+//! P Hᵀ = P[:, index] H_cᵀ                       (n x m, only k columns of P read)
+//! S    = H_c (P Hᵀ)[index, :] + R               (m x m)
+//! S    = L Lᵀ                                   (Cholesky; never an explicit inverse)
+//! X    = L⁻¹ (P Hᵀ)ᵀ,   y = L⁻¹ r
+//! δx   = Xᵀ y            (= K r with K = P Hᵀ S⁻¹)
+//! P   ← P − Xᵀ X         (= P − K S Kᵀ)
+//! ```
+
+use super::Covariance;
+use crate::error::{FilterError, Result};
+use crate::gating::{Gating, GroupVerdict};
+use faer::linalg::matmul::matmul;
+use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+use faer::{Accum, Mat, MatRef, Par, Side};
+use serde::{Deserialize, Serialize};
+
+/// How the covariance is updated.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UpdateForm {
+    /// `P ← P − Xᵀ X` with `X = L⁻¹ (P Hᵀ)ᵀ`: symmetric by construction, O(n² m).
+    /// With the optimal gain it equals the Joseph form algebraically.
+    #[default]
+    Standard,
+    /// `P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ`, the Joseph form, O(n³): robust
+    /// to rounding in the gain, for small states or validation.
+    Joseph,
+}
+
+/// Reusable buffers (kept by the filter to avoid allocations per update).
+#[derive(Debug, Clone)]
+pub struct UpdateScratch {
+    cols: Mat<f64>,
+}
+
+impl Default for UpdateScratch {
+    fn default() -> Self {
+        UpdateScratch { cols: Mat::zeros(0, 0) }
+    }
+}
+
+/// The outcome of [`Covariance::update`].
+pub(crate) struct UpdateOutcome {
+    pub(crate) dx: Option<Vec<f64>>,
+    pub(crate) verdicts: Vec<GroupVerdict>,
+    pub(crate) accepted_rows: usize,
+}
+
+fn cholesky_lower(s: MatRef<'_, f64>, what: &str) -> Result<Mat<f64>> {
+    match s.llt(Side::Lower) {
+        Ok(llt) => Ok(llt.L().to_owned()),
+        Err(_) => Err(FilterError::NotPositiveDefinite(what.to_string())),
+    }
+}
+
+/// `|L⁻¹ r|²`: the squared Mahalanobis distance for S = L Lᵀ.
+fn mahalanobis2(l: MatRef<'_, f64>, r: &[f64]) -> f64 {
+    let mut y = Mat::from_fn(r.len(), 1, |i, _| r[i]);
+    solve_lower_triangular_in_place(l, y.as_mut(), Par::Seq);
+    (0..r.len()).map(|i| y[(i, 0)] * y[(i, 0)]).sum()
+}
+
+impl Covariance {
+    /// Gates and applies a linearised measurement. `index` lists the error-state
+    /// column of each of the k columns of `h` (distinct, any order); `groups`
+    /// gives the row counts of the gating groups (summing to m).
+    ///
+    /// Returns the correction δx to inject into the nominal state (`None` if no
+    /// row passed). The covariance is already updated when this returns; the
+    /// caller injects δx and applies the reset Jacobian.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn update(
+        &mut self,
+        index: &[usize],
+        h: MatRef<'_, f64>,
+        residual: &[f64],
+        noise: MatRef<'_, f64>,
+        groups: &[usize],
+        gating: Gating,
+        form: UpdateForm,
+        scratch: &mut UpdateScratch,
+    ) -> Result<UpdateOutcome> {
+        let n = self.dim();
+        let m = residual.len();
+        let k = index.len();
+        self.flush();
+
+        // P Hᵀ from the k columns of P the model touches.
+        scratch.cols.resize_with(n, k, |_, _| 0.0);
+        for (c, &src) in index.iter().enumerate() {
+            for r in 0..n {
+                scratch.cols[(r, c)] = self.p[(r, src)];
+            }
+        }
+        let mut pht = Mat::<f64>::zeros(n, m);
+        matmul(pht.as_mut(), Accum::Replace, scratch.cols.as_ref(), h.transpose(), 1.0, Par::Seq);
+        let pht_idx = Mat::from_fn(k, m, |r, c| pht[(index[r], c)]);
+        let mut s = noise.to_owned();
+        matmul(s.as_mut(), Accum::Add, h, pht_idx.as_ref(), 1.0, Par::Seq);
+
+        // Gating.
+        let mut verdicts = Vec::new();
+        let accepted: Vec<usize> = match gating {
+            Gating::Off => (0..m).collect(),
+            Gating::Whole { .. } => {
+                let l = cholesky_lower(s.as_ref(), "innovation covariance S")?;
+                let statistic = mahalanobis2(l.as_ref(), residual);
+                let threshold = gating.threshold(m);
+                let accepted = statistic <= threshold;
+                verdicts.push(GroupVerdict { first_row: 0, rows: m, statistic, threshold, accepted });
+                if accepted {
+                    (0..m).collect()
+                } else {
+                    Vec::new()
+                }
+            }
+            Gating::PerGroup { .. } => {
+                let mut acc = Vec::with_capacity(m);
+                let mut first = 0;
+                for &len in groups {
+                    let sg = s.as_ref().submatrix(first, first, len, len);
+                    let l = cholesky_lower(sg, &format!("innovation covariance of rows {first}..{}", first + len))?;
+                    let statistic = mahalanobis2(l.as_ref(), &residual[first..first + len]);
+                    let threshold = gating.threshold(len);
+                    let accepted = statistic <= threshold;
+                    if accepted {
+                        acc.extend(first..first + len);
+                    }
+                    verdicts.push(GroupVerdict { first_row: first, rows: len, statistic, threshold, accepted });
+                    first += len;
+                }
+                acc
+            }
+        };
+        let ma = accepted.len();
+        if ma == 0 {
+            return Ok(UpdateOutcome { dx: None, verdicts, accepted_rows: 0 });
+        }
+
+        // Restrict to the accepted rows.
+        let all = ma == m;
+        let sa = if all { s } else { Mat::from_fn(ma, ma, |i, j| s[(accepted[i], accepted[j])]) };
+        let l = cholesky_lower(sa.as_ref(), "innovation covariance S")?;
+        // X = L⁻¹ (P Hᵀ)ᵀ  (ma x n), y = L⁻¹ r
+        let mut x = Mat::from_fn(ma, n, |i, j| pht[(j, accepted[i])]);
+        solve_lower_triangular_in_place(l.as_ref(), x.as_mut(), Par::Seq);
+        let mut y = Mat::from_fn(ma, 1, |i, _| residual[accepted[i]]);
+        solve_lower_triangular_in_place(l.as_ref(), y.as_mut(), Par::Seq);
+        let mut dx_m = Mat::<f64>::zeros(n, 1);
+        matmul(dx_m.as_mut(), Accum::Replace, x.transpose(), y.as_ref(), 1.0, Par::Seq);
+        let dx: Vec<f64> = (0..n).map(|i| dx_m[(i, 0)]).collect();
+        if !dx.iter().all(|v| v.is_finite()) || !(0..n).all(|j| (0..ma).all(|i| x[(i, j)].is_finite())) {
+            return Err(FilterError::NonFinite("Kalman gain".into()));
+        }
+
+        match form {
+            UpdateForm::Standard => {
+                matmul(self.p.as_mut(), Accum::Add, x.transpose(), x.as_ref(), -1.0, Par::Seq);
+            }
+            UpdateForm::Joseph => {
+                // K = Xᵀ L⁻¹, i.e. Kᵀ = L⁻ᵀ X.
+                let mut kt = x.clone();
+                solve_upper_triangular_in_place(l.transpose(), kt.as_mut(), Par::Seq);
+                let ha = Mat::from_fn(ma, k, |i, c| h[(accepted[i], c)]);
+                let ra = Mat::from_fn(ma, ma, |i, j| noise[(accepted[i], accepted[j])]);
+                let mut kh = Mat::<f64>::zeros(n, k);
+                matmul(kh.as_mut(), Accum::Replace, kt.transpose(), ha.as_ref(), 1.0, Par::Seq);
+                let mut a = Mat::<f64>::identity(n, n);
+                for (c, &col) in index.iter().enumerate() {
+                    for r in 0..n {
+                        a[(r, col)] -= kh[(r, c)];
+                    }
+                }
+                let mut ap = Mat::<f64>::zeros(n, n);
+                matmul(ap.as_mut(), Accum::Replace, a.as_ref(), self.p.as_ref(), 1.0, Par::Seq);
+                let mut kr = Mat::<f64>::zeros(n, ma);
+                matmul(kr.as_mut(), Accum::Replace, kt.transpose(), ra.as_ref(), 1.0, Par::Seq);
+                matmul(self.p.as_mut(), Accum::Replace, kr.as_ref(), kt.as_ref(), 1.0, Par::Seq);
+                matmul(self.p.as_mut(), Accum::Add, ap.as_ref(), a.transpose(), 1.0, Par::Seq);
+            }
+        }
+        self.symmetrize();
+        Ok(UpdateOutcome { dx: Some(dx), verdicts, accepted_rows: ma })
+    }
+
+    /// `P[b, ·] ← G P[b, ·]` and `P[·, b] ← P[·, b] Gᵀ` for one block's rows `b`
+    /// (G is d x d, row-major): the error reset after injecting a correction.
+    pub(crate) fn apply_block_transform(&mut self, start: usize, d: usize, g: &[f64]) {
+        let n = self.dim();
+        let mut row = vec![0.0; d];
+        for c in 0..n {
+            for (i, v) in row.iter_mut().enumerate() {
+                *v = (0..d).map(|j| g[i * d + j] * self.p[(start + j, c)]).sum();
+            }
+            for (i, v) in row.iter().enumerate() {
+                self.p[(start + i, c)] = *v;
+            }
+        }
+        for r in 0..n {
+            for (i, v) in row.iter_mut().enumerate() {
+                *v = (0..d).map(|j| self.p[(r, start + j)] * g[i * d + j]).sum();
+            }
+            for (i, v) in row.iter().enumerate() {
+                self.p[(r, start + i)] = *v;
+            }
+        }
+    }
+}

@@ -1,0 +1,378 @@
+//! The filter: a [`State`] and its [`Covariance`], changed only together.
+
+use crate::covariance::{Covariance, UpdateForm, UpdateScratch};
+use crate::error::{FilterError, Result};
+use crate::gating::{Gating, UpdateReport};
+use crate::manifold::Manifold;
+use crate::model::{Linearization, MeasurementModel, Noise, ProcessModel, Transition};
+use crate::state::{AnyBlockId, BlockId, BlockKind, State};
+use faer::Mat;
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+/// Filter-wide numerical choices.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FilterOptions {
+    pub update_form: UpdateForm,
+    /// Apply the error-reset Jacobian of each block (SO(3): `I − ½[δθ]×`) after
+    /// every update. Off reproduces filters that omit it (most RIO code does).
+    pub reset_jacobian: bool,
+}
+
+impl Default for FilterOptions {
+    fn default() -> Self {
+        FilterOptions { update_form: UpdateForm::Standard, reset_jacobian: true }
+    }
+}
+
+/// An error-state Kalman filter over a registry of typed blocks.
+///
+/// Every structural change (adding, cloning, augmenting, removing blocks,
+/// switching estimation on or off) and every covariance change goes through
+/// this type, so the nominal state, the error-state layout and the covariance
+/// cannot drift apart.
+#[derive(Clone, Debug, Default)]
+pub struct Filter {
+    state: State,
+    cov: Covariance,
+    options: FilterOptions,
+    scratch: UpdateScratch,
+    transition: Option<Transition>,
+}
+
+fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
+    Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)])
+}
+
+impl Filter {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn with_options(options: FilterOptions) -> Self {
+        Filter { options, ..Self::default() }
+    }
+
+    pub fn options(&self) -> &FilterOptions {
+        &self.options
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Mutable access to nominal values. Layout changes are not possible through it.
+    pub fn state_mut(&mut self) -> &mut State {
+        &mut self.state
+    }
+
+    /// The covariance (deferred propagation is applied on access to the full matrix).
+    pub fn covariance(&mut self) -> &mut Covariance {
+        &mut self.cov
+    }
+
+    /// Adds an estimated block with independent prior standard deviations `sigmas` (one per DOF).
+    pub fn add_block<M: Manifold>(&mut self, name: impl Into<String>, value: M, sigmas: &[f64]) -> Result<BlockId<M>> {
+        if sigmas.len() != M::DOF {
+            return Err(FilterError::dim("prior sigmas", M::DOF, sigmas.len()));
+        }
+        let cov = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(M::DOF, sigmas.iter().map(|s| s * s)));
+        self.add_block_with_covariance(name, value, &cov)
+    }
+
+    /// Adds an estimated block with a full prior covariance (DOF x DOF), uncorrelated with the rest.
+    pub fn add_block_with_covariance<M: Manifold>(
+        &mut self,
+        name: impl Into<String>,
+        value: M,
+        cov: &DMatrix<f64>,
+    ) -> Result<BlockId<M>> {
+        let name = name.into();
+        if !value.is_valid() {
+            return Err(FilterError::NonFinite(format!("initial value of block '{name}'")));
+        }
+        check_prior(&name, cov, M::DOF)?;
+        self.cov.append_independent(to_faer(cov).as_ref())?;
+        Ok(self.state.insert(name, BlockKind::Fixed, Box::new(value), true).typed())
+    }
+
+    /// Adds a block that is not estimated: a fixed parameter with no covariance.
+    pub fn add_parameter<M: Manifold>(&mut self, name: impl Into<String>, value: M) -> Result<BlockId<M>> {
+        let name = name.into();
+        if !value.is_valid() {
+            return Err(FilterError::NonFinite(format!("value of parameter '{name}'")));
+        }
+        Ok(self.state.insert(name, BlockKind::Fixed, Box::new(value), false).typed())
+    }
+
+    /// Appends a new estimated block whose error depends linearly on existing blocks
+    /// and on measurement noise (e.g. a landmark initialised from a detection):
+    ///
+    /// `δy = Σ_b J_b δx_b + G n`, `n ~ N(0, R)`, giving `P_yy = J P Jᵀ + G R Gᵀ`, `P_y· = J P_·`.
+    ///
+    /// `jacobians` lists `(block, J_b)` with `J_b` of size DOF(M) x DOF(b); blocks that are
+    /// fixed parameters are ignored. `measurement` is `(G, R)`.
+    pub fn augment<M: Manifold>(
+        &mut self,
+        name: impl Into<String>,
+        kind: BlockKind,
+        value: M,
+        jacobians: &[(AnyBlockId, DMatrix<f64>)],
+        measurement: Option<(&DMatrix<f64>, &DMatrix<f64>)>,
+    ) -> Result<BlockId<M>> {
+        let name = name.into();
+        if !value.is_valid() {
+            return Err(FilterError::NonFinite(format!("initial value of block '{name}'")));
+        }
+        let d = M::DOF;
+        let mut index = Vec::new();
+        let mut cols: Vec<(usize, &DMatrix<f64>)> = Vec::new();
+        for (i, (b, j)) in jacobians.iter().enumerate() {
+            let dof = self.state.dof(*b)?;
+            if j.nrows() != d || j.ncols() != dof {
+                return Err(FilterError::dim(
+                    format!("augmentation Jacobian {i} of '{name}'"),
+                    format!("{d} x {dof}"),
+                    format!("{} x {}", j.nrows(), j.ncols()),
+                ));
+            }
+            if jacobians[..i].iter().any(|(o, _)| o == b) {
+                return Err(FilterError::DuplicateBlock(self.state.name(*b)?.to_string()));
+            }
+            if let Some(r) = self.state.range(*b)? {
+                cols.push((index.len(), j));
+                index.extend(r);
+            }
+        }
+        let mut jc = Mat::<f64>::zeros(d, index.len());
+        for (start, j) in &cols {
+            for c in 0..j.ncols() {
+                for r in 0..d {
+                    jc[(r, start + c)] = j[(r, c)];
+                }
+            }
+        }
+        let noise = match measurement {
+            Some((g, r)) => {
+                if g.nrows() != d || g.ncols() != r.nrows() || r.nrows() != r.ncols() {
+                    return Err(FilterError::dim(
+                        format!("noise Jacobian and noise of '{name}'"),
+                        format!("{d} x k and k x k"),
+                        format!("{} x {} and {} x {}", g.nrows(), g.ncols(), r.nrows(), r.ncols()),
+                    ));
+                }
+                Some(to_faer(&(g * r * g.transpose())))
+            }
+            None => None,
+        };
+        self.cov.augment(&index, jc.as_ref(), noise.as_ref().map(|m| m.as_ref()))?;
+        Ok(self.state.insert(name, kind, Box::new(value), true).typed())
+    }
+
+    /// Appends copies of `sources` (stochastic cloning): each copy has the source's value
+    /// and exactly its rows and columns of P. Fixed-parameter sources give fixed copies.
+    pub fn clone_blocks(&mut self, sources: &[AnyBlockId], names: &[String]) -> Result<Vec<AnyBlockId>> {
+        if names.len() != sources.len() {
+            return Err(FilterError::dim("clone names", sources.len(), names.len()));
+        }
+        let mut index = Vec::new();
+        for (i, s) in sources.iter().enumerate() {
+            if sources[..i].contains(s) {
+                return Err(FilterError::DuplicateBlock(self.state.name(*s)?.to_string()));
+            }
+            if let Some(r) = self.state.range(*s)? {
+                index.extend(r);
+            }
+        }
+        self.cov.duplicate(&index)?;
+        sources
+            .iter()
+            .zip(names)
+            .map(|(s, name)| {
+                let value = self.state.erased_value(*s)?;
+                let estimated = self.state.is_estimated(*s)?;
+                Ok(self.state.insert(name.clone(), BlockKind::Clone, value, estimated))
+            })
+            .collect()
+    }
+
+    /// Removes a block, marginalising it out of the covariance. Every handle to it becomes stale.
+    pub fn remove(&mut self, id: impl Into<AnyBlockId>) -> Result<()> {
+        let id = id.into();
+        if let Some(range) = self.state.range(id)? {
+            self.cov.remove(range);
+        }
+        self.state.remove(id)?;
+        Ok(())
+    }
+
+    /// Keeps a block's value but takes it out of the error state (marginalising it):
+    /// from now on it is a fixed parameter.
+    pub fn stop_estimating(&mut self, id: impl Into<AnyBlockId>) -> Result<()> {
+        let range = self.state.stop_estimating(id.into())?;
+        self.cov.remove(range);
+        Ok(())
+    }
+
+    /// Makes a fixed parameter estimated again, with a prior uncorrelated with the rest.
+    pub fn start_estimating(&mut self, id: impl Into<AnyBlockId>, cov: &DMatrix<f64>) -> Result<()> {
+        let id = id.into();
+        let dof = self.state.dof(id)?;
+        check_prior(self.state.name(id)?, cov, dof)?;
+        if self.state.is_estimated(id)? {
+            return Err(FilterError::AlreadyEstimated(self.state.name(id)?.to_string()));
+        }
+        self.cov.append_independent(to_faer(cov).as_ref())?;
+        self.state.start_estimating(id)?;
+        Ok(())
+    }
+
+    /// One step of a process model: nominal values move, and the covariance of its
+    /// blocks is propagated (cross terms deferred, see [`Covariance`]).
+    pub fn propagate<P: ProcessModel + ?Sized>(&mut self, model: &P, input: &P::Input) -> Result<()> {
+        // Error-state indices of each model block, in the model's order.
+        let mut per_block = Vec::with_capacity(model.blocks().len());
+        let mut k = 0;
+        for &b in model.blocks() {
+            let dof = self.state.dof(b)?;
+            per_block.push((self.state.range(b)?, k, dof));
+            k += dof;
+        }
+        let mut tr = match self.transition.take() {
+            Some(t) if t.phi.nrows() == k => t,
+            _ => Transition::identity(k),
+        };
+        tr.phi.fill_with_identity();
+        tr.q.fill(0.0);
+        let mut trial = self.state.clone_values_of(model.blocks())?;
+        model.propagate(&mut self.state, input, &mut tr).inspect_err(|_| self.state.restore_values(&mut trial))?;
+        let shape_ok = tr.phi.nrows() == k && tr.phi.ncols() == k && tr.q.nrows() == k && tr.q.ncols() == k;
+        if !shape_ok {
+            self.state.restore_values(&mut trial);
+            return Err(FilterError::dim(
+                format!("transition of '{}'", model.name()),
+                format!("{k} x {k}"),
+                format!("{} x {}", tr.phi.nrows(), tr.phi.ncols()),
+            ));
+        }
+        if !self.state.is_valid() {
+            self.state.restore_values(&mut trial);
+            return Err(FilterError::NonFinite(format!("state after process model '{}'", model.name())));
+        }
+        // Sort the estimated dims by error-state index; Φ and Q follow.
+        let mut pairs: Vec<(usize, usize)> = Vec::with_capacity(k);
+        for (range, start, _) in &per_block {
+            if let Some(r) = range {
+                pairs.extend(r.clone().enumerate().map(|(i, e)| (e, start + i)));
+            }
+        }
+        pairs.sort_unstable();
+        let index: Vec<usize> = pairs.iter().map(|p| p.0).collect();
+        let phi = Mat::from_fn(pairs.len(), pairs.len(), |i, j| tr.phi[(pairs[i].1, pairs[j].1)]);
+        let q = Mat::from_fn(pairs.len(), pairs.len(), |i, j| tr.q[(pairs[i].1, pairs[j].1)]);
+        self.transition = Some(tr);
+        if let Err(e) = self.cov.propagate(&index, phi.as_ref(), q.as_ref()) {
+            self.state.restore_values(&mut trial);
+            return Err(e);
+        }
+        Ok(())
+    }
+
+    /// Linearises `model`, gates it with `model.gating()`, and applies what passed.
+    pub fn update<M: MeasurementModel + ?Sized>(&mut self, model: &M) -> Result<UpdateReport> {
+        self.update_with(model, model.gating())
+    }
+
+    /// As [`update`](Self::update), with the gating given here.
+    pub fn update_with<M: MeasurementModel + ?Sized>(&mut self, model: &M, gating: Gating) -> Result<UpdateReport> {
+        let lin = model.linearize(&self.state)?;
+        self.apply(model.name(), &lin, gating)
+    }
+
+    /// Gates and applies a linearisation computed elsewhere.
+    pub fn apply(&mut self, name: &str, lin: &Linearization, gating: Gating) -> Result<UpdateReport> {
+        lin.validate(name, |b| self.state.dof(b))?;
+        let m = lin.rows();
+        let mut index = Vec::new();
+        let mut hcols: Vec<(usize, usize)> = Vec::new(); // (jacobian, column) per compact column
+        for (ji, j) in lin.jacobians.iter().enumerate() {
+            if let Some(r) = self.state.range(j.block)? {
+                hcols.extend((0..r.len()).map(|c| (ji, c)));
+                index.extend(r);
+            }
+        }
+        let h = Mat::from_fn(m, index.len(), |r, c| lin.jacobians[hcols[c].0].h[(r, hcols[c].1)]);
+        let noise = match &lin.noise {
+            Noise::Diagonal(v) => Mat::from_fn(m, m, |i, j| if i == j { v[i] } else { 0.0 }),
+            Noise::Full(r) => to_faer(r),
+        };
+        let out = self.cov.update(
+            &index,
+            h.as_ref(),
+            lin.residual.as_slice(),
+            noise.as_ref(),
+            &lin.groups,
+            gating,
+            self.options.update_form,
+            &mut self.scratch,
+        )?;
+        let report = |applied| UpdateReport {
+            model: name.to_string(),
+            rows: m,
+            accepted_rows: out.accepted_rows,
+            groups: out.verdicts.clone(),
+            applied,
+        };
+        let Some(dx) = &out.dx else { return Ok(report(false)) };
+        self.state.boxplus_all(dx)?;
+        if self.options.reset_jacobian {
+            let mut g = Vec::new();
+            for b in self.state.estimated_blocks() {
+                let r = self.state.error_range(b)?;
+                g.resize(r.len() * r.len(), 0.0);
+                if self.state.reset_jacobian(b, &dx[r.clone()], &mut g)? {
+                    self.cov.apply_block_transform(r.start, r.len(), &g);
+                }
+            }
+        }
+        Ok(report(true))
+    }
+
+    /// The joint covariance of some blocks (fixed parameters contribute nothing),
+    /// in the order given, as a nalgebra matrix.
+    pub fn covariance_of(&mut self, blocks: &[AnyBlockId]) -> Result<DMatrix<f64>> {
+        let mut index = Vec::new();
+        for &b in blocks {
+            index.extend(self.state.error_range(b)?);
+        }
+        let m = self.cov.select(&index, &index);
+        Ok(DMatrix::from_fn(index.len(), index.len(), |i, j| m[(i, j)]))
+    }
+
+    /// Standard deviations of one block's error.
+    pub fn sigmas(&self, id: impl Into<AnyBlockId>) -> Result<Vec<f64>> {
+        let r = self.state.error_range(id)?;
+        let d = self.cov.diagonal();
+        Ok(r.map(|i| d[i].max(0.0).sqrt()).collect())
+    }
+}
+
+fn check_prior(name: &str, cov: &DMatrix<f64>, dof: usize) -> Result<()> {
+    if cov.nrows() != dof || cov.ncols() != dof {
+        return Err(FilterError::dim(
+            format!("prior covariance of '{name}'"),
+            format!("{dof} x {dof}"),
+            format!("{} x {}", cov.nrows(), cov.ncols()),
+        ));
+    }
+    if !cov.iter().all(|v| v.is_finite()) {
+        return Err(FilterError::NonFinite(format!("prior covariance of '{name}'")));
+    }
+    let scale = cov.abs().max().max(1e-300);
+    let asymmetric = (cov - cov.transpose()).abs().max() > 1e-12 * scale;
+    let negative = dof > 0 && cov.clone().symmetric_eigenvalues().min() < -1e-12 * scale;
+    if asymmetric || negative {
+        return Err(FilterError::NotPositiveDefinite(format!("prior covariance of '{name}'")));
+    }
+    Ok(())
+}

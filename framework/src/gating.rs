@@ -1,0 +1,72 @@
+//! Chi-squared gating of measurement updates, and what it reports.
+
+use crate::chi2;
+use serde::{Deserialize, Serialize};
+
+/// How an update is tested before it is applied.
+///
+/// The statistic of a group of rows g is the squared Mahalanobis distance of
+/// its residual, `r_gᵀ S_gg⁻¹ r_g` with `S = H P Hᵀ + R`; the group passes if
+/// the statistic is at most the chi-squared quantile of `probability` with as
+/// many degrees of freedom as the group has rows.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "mode", rename_all = "snake_case")]
+pub enum Gating {
+    /// Apply every row.
+    Off,
+    /// One test on the whole measurement: all rows or none.
+    Whole { probability: f64 },
+    /// One test per row group (see [`Linearization::groups`](crate::Linearization));
+    /// the passing groups are then applied together.
+    PerGroup { probability: f64 },
+}
+
+impl Default for Gating {
+    fn default() -> Self {
+        Gating::Whole { probability: 0.99 }
+    }
+}
+
+impl Gating {
+    /// The threshold for a group of `dof` rows (infinite when gating is off).
+    pub fn threshold(&self, dof: usize) -> f64 {
+        match *self {
+            Gating::Off => f64::INFINITY,
+            Gating::Whole { probability } | Gating::PerGroup { probability } => chi2::quantile_cached(probability, dof),
+        }
+    }
+}
+
+/// The test of one group of rows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GroupVerdict {
+    /// First row of the group in the model's measurement vector.
+    pub first_row: usize,
+    pub rows: usize,
+    /// Squared Mahalanobis distance `r_gᵀ S_gg⁻¹ r_g` (NaN when gating is off).
+    pub statistic: f64,
+    pub threshold: f64,
+    pub accepted: bool,
+}
+
+/// What one update did: returned by [`Filter::update`](crate::Filter::update) so
+/// callers can log and count.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UpdateReport {
+    pub model: String,
+    pub rows: usize,
+    pub accepted_rows: usize,
+    /// One verdict per group tested (one for `Whole`, none for `Off`).
+    pub groups: Vec<GroupVerdict>,
+    /// Whether the state and covariance changed.
+    pub applied: bool,
+}
+
+impl UpdateReport {
+    pub fn rejected_groups(&self) -> usize {
+        self.groups.iter().filter(|g| !g.accepted).count()
+    }
+    pub fn accepted_groups(&self) -> usize {
+        self.groups.iter().filter(|g| g.accepted).count()
+    }
+}

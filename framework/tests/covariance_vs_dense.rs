@@ -1,0 +1,138 @@
+//! The sparse-aware covariance operations agree with the dense textbook
+//! versions (tests/support/dense.rs) to 1e-9, over random layouts.
+
+mod support;
+
+use eskf::strategies::{random_filter, FilterSpec, RandomFilter};
+use eskf::{Filter, FilterOptions, Gating, Linearization, UpdateForm};
+use faer::Mat;
+use nalgebra::{DMatrix, DVector};
+use proptest::prelude::*;
+use support::dense;
+
+const TOL: f64 = 1e-9;
+
+fn cases() -> ProptestConfig {
+    ProptestConfig::with_cases(if std::env::var("CI").is_ok() { 48 } else { 256 })
+}
+
+fn p_of(f: &mut Filter) -> DMatrix<f64> {
+    dense::to_nalgebra(f.covariance().matrix())
+}
+
+/// Picks a random subset of the estimated blocks: their error-state indices (sorted).
+fn subset(f: &Filter, mask: u64) -> (Vec<eskf::AnyBlockId>, Vec<usize>) {
+    let mut ids = Vec::new();
+    let mut index = Vec::new();
+    for (i, b) in f.state().estimated_blocks().into_iter().enumerate() {
+        if mask >> (i % 64) & 1 == 1 {
+            index.extend(f.state().error_range(b).unwrap());
+            ids.push(b);
+        }
+    }
+    (ids, index)
+}
+
+fn with_options(mut rf: RandomFilter, form: UpdateForm) -> Filter {
+    // Rebuild with the options under test but the same layout and covariance.
+    let opts = FilterOptions { update_form: form, reset_jacobian: false };
+    let mut f = Filter::with_options(opts);
+    std::mem::swap(f.state_mut(), rf.filter.state_mut());
+    let p = rf.filter.covariance().matrix().to_owned();
+    let n = p.nrows();
+    f.covariance().augment(&[], Mat::<f64>::zeros(n, 0).as_ref(), Some(p.as_ref())).unwrap();
+    f
+}
+
+fn random_matrix(rows: usize, cols: usize, seed: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_fn(rows, cols, |i, j| seed[(i * 31 + j * 17) % seed.len()] * (1.0 + ((i + 2 * j) % 3) as f64 * 0.1))
+}
+
+proptest! {
+    #![proptest_config(cases())]
+
+    /// Several deferred propagation steps of a block subset, then a flush, equal the
+    /// same steps with full-size Φ.
+    #[test]
+    fn propagation_of_a_subset(rf in random_filter(FilterSpec::default()), mask in 1u64..u64::MAX, steps in 1usize..5, seed in proptest::collection::vec(-0.3..0.3f64, 16..64)) {
+        let mut f = rf.filter;
+        let (_, index) = subset(&f, mask);
+        prop_assume!(!index.is_empty());
+        let n = f.state().dim();
+        let k = index.len();
+        let mut reference = p_of(&mut f);
+        for s in 0..steps {
+            let phi = DMatrix::identity(k, k) + random_matrix(k, k, &seed) * (0.3 + s as f64 * 0.1);
+            let a = random_matrix(k, k, &seed);
+            let q = &a * a.transpose() * 0.01;
+            let (big_phi, big_q) = dense::embed(n, &index, &phi, &q);
+            reference = dense::propagate(&reference, &big_phi, &big_q);
+            let fphi = Mat::from_fn(k, k, |i, j| phi[(i, j)]);
+            let fq = Mat::from_fn(k, k, |i, j| q[(i, j)]);
+            f.covariance().propagate(&index, fphi.as_ref(), fq.as_ref()).unwrap();
+        }
+        let got = p_of(&mut f);
+        prop_assert!(dense::max_abs_diff(&got, &reference) < TOL * reference.abs().max().max(1.0), "diff {}", dense::max_abs_diff(&got, &reference));
+    }
+
+    /// An update with a compact Jacobian equals the dense Joseph-form update, in both forms.
+    #[test]
+    fn update_with_compact_jacobian(rf in random_filter(FilterSpec::default()), mask in 1u64..u64::MAX, rows in 1usize..12, seed in proptest::collection::vec(-1.0..1.0f64, 16..64), joseph in any::<bool>()) {
+        let form = if joseph { UpdateForm::Joseph } else { UpdateForm::Standard };
+        let mut f = with_options(rf, form);
+        let (ids, index) = subset(&f, mask);
+        prop_assume!(!index.is_empty());
+        let n = f.state().dim();
+        let mut lin = Linearization::new(rows);
+        let mut col = 0;
+        let mut h_compact = DMatrix::zeros(rows, index.len());
+        for b in &ids {
+            let dof = f.state().dof(*b).unwrap();
+            let hb = random_matrix(rows, dof, &seed[col % seed.len()..]);
+            h_compact.view_mut((0, col), (rows, dof)).copy_from(&hb);
+            lin.set_jacobian(*b, 0, &hb);
+            col += dof;
+        }
+        for i in 0..rows {
+            lin.residual[i] = seed[i % seed.len()] * 0.1;
+            lin.set_variance(i, 0.05 + 0.01 * i as f64);
+        }
+        let p0 = p_of(&mut f);
+        let before = f.state().clone();
+        let report = f.apply("random", &lin, Gating::Off).unwrap();
+        prop_assert!(report.applied);
+        let noise = lin.noise.to_matrix();
+        let (p_ref, dx_ref) = dense::update(&p0, &dense::widen(n, &index, &h_compact), &lin.residual, &noise);
+        let got = p_of(&mut f);
+        prop_assert!(dense::max_abs_diff(&got, &p_ref) < TOL * p0.abs().max().max(1.0), "P diff {}", dense::max_abs_diff(&got, &p_ref));
+        let dx = DVector::from_vec(f.state().boxminus(&before).unwrap());
+        prop_assert!((dx - dx_ref).abs().max() < 1e-8);
+    }
+
+    /// Cloning, landmark augmentation and marginalisation equal their dense versions.
+    #[test]
+    fn augmentation_and_marginalisation(mut rf in random_filter(FilterSpec::default()), which in any::<prop::sample::Index>()) {
+        let f = &mut rf.filter;
+        // Cloning: J selects the pose rows.
+        let p0 = p_of(f);
+        let n = f.state().dim();
+        let mut pose_idx: Vec<usize> = f.state().error_range(rf.position).unwrap().collect();
+        pose_idx.extend(f.state().error_range(rf.orientation).unwrap());
+        let mut j = DMatrix::zeros(6, n);
+        for (r, &c) in pose_idx.iter().enumerate() { j[(r, c)] = 1.0; }
+        let mut fifo = eskf::CloneFifo::new("extra", &[rf.position.any(), rf.orientation.any()], 100);
+        fifo.push(f, eskf::Time::ZERO).unwrap();
+        let reference = dense::augment(&p0, &j, &DMatrix::zeros(6, 6));
+        prop_assert!(dense::max_abs_diff(&p_of(f), &reference) < TOL);
+
+        // Marginalising a random block equals deleting its rows and columns.
+        let blocks = f.state().estimated_blocks();
+        let victim = blocks[which.index(blocks.len())];
+        let r = f.state().error_range(victim).unwrap();
+        let before = p_of(f);
+        f.remove(victim).unwrap();
+        let reference = dense::marginalize(&before, r.start, r.len());
+        prop_assert!(dense::max_abs_diff(&p_of(f), &reference) < TOL);
+        prop_assert!(!f.state().contains(victim));
+    }
+}
