@@ -2,7 +2,11 @@
 //! recordings (dataset directories, ROS 1 bags, ROS 2 MCAP files).
 
 pub mod data;
+pub mod imu;
 pub mod io;
+pub mod trajectory;
 
 pub use data::{Extrinsics, ImuSample, RadarPoint, RadarScan, Record, StampedPose};
 pub use eskf::Time;
+pub use imu::{propagate, ImuNoise, ImuPropagation, ImuState};
+pub use trajectory::Trajectory;
