@@ -51,7 +51,7 @@ fn level_rest_gives_level_attitude_gyro_bias_and_a_fitting_covariance() {
     let u = up * 9.81;
     let y = |k: usize| {
         let mut h = nalgebra::SMatrix::<f64, 1, 15>::zeros();
-        let row = sensors::imu::so3::hat(&u).row(k).clone_owned();
+        let row = eskf::so3::hat(&u).row(k).clone_owned();
         h.fixed_view_mut::<1, 3>(0, IDX_THETA).copy_from(&row);
         h[(0, IDX_BA + k)] = 1.0;
         (h * p * h.transpose())[0].sqrt()

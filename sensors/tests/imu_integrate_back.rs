@@ -1,7 +1,8 @@
 //! A noise-free IMU stream synthesised from a closed-form trajectory must
 //! strapdown-integrate back to that trajectory.
 
-use sensors::imu::{integrate, so3, ImuState};
+use eskf::so3;
+use sensors::imu::{integrate, ImuState};
 use sensors::trajectory::{ideal_imu_samples, SinusoidTrajectory, Trajectory};
 use sensors::Time;
 

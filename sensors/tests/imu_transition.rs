@@ -129,3 +129,26 @@ fn q_is_symmetric_psd_and_scales_with_dt() {
     assert_eq!(z.q, sensors::imu::ImuMatrix::zeros());
     assert_eq!(z.phi, sensors::imu::ImuMatrix::identity());
 }
+
+/// Timing, not correctness: `cargo test --release -p sensors --test imu_transition -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn propagate_timing() {
+    let samples = sensors::trajectory::ideal_imu_samples(
+        &sensors::trajectory::SinusoidTrajectory::agile(),
+        Time::ZERO,
+        200.0,
+        100.0,
+    );
+    let noise = ImuNoise::default();
+    let mut x = ImuState::default();
+    let mut acc = 0.0;
+    let t = std::time::Instant::now();
+    for w in samples.windows(2) {
+        let s = propagate(&x, &w[0], &w[1], &noise);
+        acc += s.phi[(0, 3)] + s.q[(6, 6)];
+        x = s.state;
+    }
+    let per = t.elapsed().as_secs_f64() / (samples.len() - 1) as f64;
+    println!("propagate: {:.2} us per step ({acc:.1e})", per * 1e6);
+}

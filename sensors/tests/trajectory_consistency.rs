@@ -2,8 +2,8 @@
 //! own lower-order quantities. Step 1e-5 s: truncation h^2/6 |x'''| ~ 1e-9 for the
 //! fastest terms (|x'''| ~ 500 at 1.1 Hz for angles), rounding eps |x| / h ~ 1e-10.
 
+use eskf::so3;
 use nalgebra::{UnitQuaternion, Vector3};
-use sensors::imu::so3;
 use sensors::trajectory::{
     ideal_imu_samples, sample_times, Sinusoid, SinusoidChannel, SinusoidTrajectory, Stationary, Trajectory,
 };

@@ -2,11 +2,11 @@
 
 use super::noise::ImuNoise;
 use super::rest::{InitError, RestDetector, RestPeriod};
-use super::so3;
 use super::state::{ImuState, IDX_BA, IDX_BG, IDX_P, IDX_THETA, IDX_V};
 use super::strapdown::GRAVITY_MAGNITUDE;
 use super::transition::ImuMatrix;
 use crate::data::ImuSample;
+use eskf::so3;
 use eskf::Time;
 use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};

@@ -4,12 +4,12 @@
 //! Conventions (docs/imu.md): world z up, g_W = [0, 0, -9.81]; specific force
 //! f = R_WI^T (a_W - g_W); f_meas = f + b_a + n_a, w_meas = w + b_g + n_g;
 //! right perturbation R = R_hat Exp(dtheta); error order [dp, dtheta, dv, db_a, db_g].
-//! Everything here is pure and framework-agnostic.
+//! Everything here is pure and framework-agnostic; the SO(3) maps are the
+//! framework's (`eskf::so3`), the project's single definition of them.
 
 mod initialization;
 mod noise;
 mod rest;
-pub mod so3;
 mod state;
 mod strapdown;
 mod transition;

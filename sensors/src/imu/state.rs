@@ -1,6 +1,6 @@
 //! The nominal IMU state and its error-state retraction.
 
-use super::so3;
+use eskf::so3;
 use nalgebra::{SVector, UnitQuaternion, Vector3};
 
 /// Dimension of the IMU error state.

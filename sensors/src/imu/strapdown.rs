@@ -14,9 +14,9 @@
 //!
 //! Biases are held constant over the interval (their random walk only enters Q).
 
-use super::so3;
 use super::state::ImuState;
 use crate::data::ImuSample;
+use eskf::so3;
 use nalgebra::{Matrix3, Vector3};
 
 /// World gravity, m/s^2: z up, g_W = [0, 0, -9.81].

@@ -18,10 +18,10 @@
 //! walk^2 * dt to the bias blocks.
 
 use super::noise::ImuNoise;
-use super::so3;
 use super::state::{ImuState, IDX_BA, IDX_BG, IDX_P, IDX_THETA, IDX_V, IMU_DOF};
 use super::strapdown;
 use crate::data::ImuSample;
+use eskf::so3;
 use nalgebra::{Matrix3, SMatrix};
 
 /// A 15x15 matrix over the IMU error state.
