@@ -33,5 +33,10 @@ pub(crate) fn unit_quaternion(xyzw: [f64; 4]) -> Result<nalgebra::UnitQuaternion
     if !n.is_finite() || (n - 1.0).abs() > 1e-3 {
         return Err(ReadErrorKind::Invalid(format!("quaternion {xyzw:?} (x, y, z, w) has norm {n}, expected 1")));
     }
-    Ok(nalgebra::UnitQuaternion::from_quaternion(q))
+    // Keep the written values bit for bit when they are unit to rounding, so files round-trip.
+    if (n - 1.0).abs() < 1e-12 {
+        Ok(nalgebra::UnitQuaternion::new_unchecked(q))
+    } else {
+        Ok(nalgebra::UnitQuaternion::from_quaternion(q))
+    }
 }
