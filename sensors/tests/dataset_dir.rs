@@ -125,7 +125,7 @@ fn missing_column_names_file_line_and_column() {
     let e = DatasetReader::open(d.path(), &DatasetReadOptions::default()).err().unwrap();
     assert!(e.path.ends_with("imu.csv"));
     assert_eq!(e.location, Location::Line(1));
-    assert!(matches!(&e.kind, ReadErrorKind::MissingColumn(c) if c == "wz"), "{e}");
+    assert!(matches!(&*e.kind, ReadErrorKind::MissingColumn(c) if c == "wz"), "{e}");
     assert!(e.to_string().contains("imu.csv: line 1: missing column `wz`"), "{e}");
 }
 
@@ -157,7 +157,7 @@ fn truncated_row_is_an_error() {
     let d = dir_with("t,ax,ay,az,wx,wy,wz\n1,0,0,9.8,0,0,0\n2,0,0,9.8", "t,x,y,z,doppler\n");
     let e = first_error(open(d.path()));
     assert_eq!(e.location, Location::Line(3));
-    assert!(matches!(e.kind, ReadErrorKind::RowLength { expected: 7, found: 4 }), "{e}");
+    assert!(matches!(*e.kind, ReadErrorKind::RowLength { expected: 7, found: 4 }), "{e}");
 }
 
 fn imu_rows(times: &[&str]) -> String {
@@ -185,7 +185,7 @@ fn rejects_beyond_window() {
     let e = first_error(open(d.path()));
     assert!(e.path.ends_with("imu.csv"));
     assert_eq!(e.location, Location::Line(6));
-    assert!(matches!(e.kind, ReadErrorKind::OutOfOrder { .. }), "{e}");
+    assert!(matches!(*e.kind, ReadErrorKind::OutOfOrder { .. }), "{e}");
 }
 
 #[test]

@@ -301,7 +301,7 @@ fn topic_selection_errors_list_candidates() {
     );
     let wrong = RosReadOptions { radar_topic: Some("/trigger".into()), ..Default::default() };
     let e = Ros1BagReader::open(&p, &wrong).err().unwrap();
-    assert!(matches!(e.kind, ReadErrorKind::WrongType { .. }), "{e}");
+    assert!(matches!(*e.kind, ReadErrorKind::WrongType { .. }), "{e}");
     let missing = RosReadOptions { imu_topic: Some("/nope".into()), ..Default::default() };
     assert!(Ros1BagReader::open(&p, &missing).err().unwrap().to_string().contains("/nope"));
     let ok = RosReadOptions { radar_topic: Some("/radar2".into()), ..Default::default() };
@@ -347,7 +347,7 @@ fn truncated_and_corrupt_containers_give_errors() {
         Err(e) => e,
         Ok(r) => first_error(r),
     };
-    assert!(matches!(e.kind, ReadErrorKind::Truncated(_)) && matches!(e.location, Location::Byte(_)), "{e}");
+    assert!(matches!(*e.kind, ReadErrorKind::Truncated(_)) && matches!(e.location, Location::Byte(_)), "{e}");
     std::fs::write(d.path().join("m.bag"), b"not a bag at all").unwrap();
     let e = Ros1BagReader::open(d.path().join("m.bag"), &RosReadOptions::default()).err().unwrap();
     assert!(e.to_string().contains("bad magic"), "{e}");

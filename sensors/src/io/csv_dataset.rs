@@ -72,7 +72,7 @@ impl Table {
     }
 
     /// Reads the next row: its line, time and the required values (after `t`).
-    fn next_row(&mut self) -> Option<Result<(u64, Time, Vec<f64>, Vec<Option<f64>>), ReadError>> {
+    fn next_row(&mut self) -> Option<Result<Row, ReadError>> {
         match self.rd.read_record(&mut self.row) {
             Ok(false) => None,
             Err(e) => {
@@ -104,6 +104,9 @@ impl Table {
         }
     }
 }
+
+/// A row: line, time, required values after `t`, optional values.
+type Row = (u64, Time, Vec<f64>, Vec<Option<f64>>);
 
 type Head = Option<Result<(Record, Location), ReadError>>;
 

@@ -70,13 +70,14 @@ pub enum ReadErrorKind {
 pub struct ReadError {
     pub path: PathBuf,
     pub location: Location,
+    /// Boxed to keep `Result<_, ReadError>` small.
     #[source]
-    pub kind: ReadErrorKind,
+    pub kind: Box<ReadErrorKind>,
 }
 
 impl ReadError {
     pub fn new(path: impl AsRef<Path>, location: Location, kind: ReadErrorKind) -> Self {
-        ReadError { path: path.as_ref().to_path_buf(), location, kind }
+        ReadError { path: path.as_ref().to_path_buf(), location, kind: Box::new(kind) }
     }
 
     pub fn io(path: impl AsRef<Path>, e: std::io::Error) -> Self {
@@ -90,7 +91,7 @@ impl ReadError {
 pub struct WriteError {
     pub path: PathBuf,
     #[source]
-    pub kind: WriteErrorKind,
+    pub kind: Box<WriteErrorKind>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -107,7 +108,7 @@ pub enum WriteErrorKind {
 
 impl WriteError {
     pub fn new(path: impl AsRef<Path>, kind: impl Into<WriteErrorKind>) -> Self {
-        WriteError { path: path.as_ref().to_path_buf(), kind: kind.into() }
+        WriteError { path: path.as_ref().to_path_buf(), kind: Box::new(kind.into()) }
     }
 
     pub fn invalid(path: impl AsRef<Path>, msg: impl Into<String>) -> Self {

@@ -131,14 +131,22 @@ fn summary_channels(path: &Path) -> Option<Channels> {
     (!channels.is_empty()).then_some(channels)
 }
 
-/// Reads a ROS 2 MCAP file as a time-ordered stream of records.
-pub struct McapReader {
-    linear: Linear,
+/// What the stream keeps between records.
+struct State {
     schemas: HashMap<u16, String>,
     channels: Channels,
     roles: HashMap<u16, Option<Role>>,
     conv: RosConverter,
     msg_index: u64,
+}
+
+/// A failure, with its location when it is a message's (else the byte offset is used).
+type Failure = (Option<Location>, ReadErrorKind);
+
+/// Reads a ROS 2 MCAP file as a time-ordered stream of records.
+pub struct McapReader {
+    linear: Linear,
+    st: State,
     out: OrderedOutput,
     extrinsics: Option<Extrinsics>,
     topics: TopicList,
@@ -158,11 +166,7 @@ impl McapReader {
         let extrinsics = opts.calibration.as_ref().map(read_calibration).transpose()?;
         Ok(McapReader {
             linear: Linear::new(&path)?,
-            schemas: HashMap::new(),
-            channels: Channels::new(),
-            roles: HashMap::new(),
-            conv,
-            msg_index: 0,
+            st: State { schemas: HashMap::new(), channels: Channels::new(), roles: HashMap::new(), conv, msg_index: 0 },
             out: OrderedOutput::new(opts.reorder_window_ns),
             extrinsics,
             topics,
@@ -189,7 +193,7 @@ impl McapReader {
 
     /// The topics chosen: (IMU, radar, ground truth, trigger).
     pub fn selected_topics(&self) -> (&str, &str, Option<&str>, Option<&str>) {
-        let c = &self.conv;
+        let c = &self.st.conv;
         (&c.imu_topic, &c.radar_topic, c.ground_truth_topic.as_deref(), c.trigger_topic.as_deref())
     }
 
@@ -203,56 +207,43 @@ impl McapReader {
 
     fn step(
         linear: &mut Linear,
-        st: &mut (
-            &mut HashMap<u16, String>,
-            &mut Channels,
-            &mut HashMap<u16, Option<Role>>,
-            &mut RosConverter,
-            &mut u64,
-        ),
+        st: &mut State,
         report: &mut ReadReport,
     ) -> Option<Result<(Record, Location), ReadError>> {
         let path = linear.path.clone();
         loop {
-            let (schemas, channels, roles, conv, index) = st;
-            let r =
-                linear.next(|op, body| -> Result<Option<(Record, Location)>, (Option<Location>, ReadErrorKind)> {
-                    let rec =
-                        mcap::parse_record(op, body).map_err(|e| (None, ReadErrorKind::Corrupt(e.to_string())))?;
-                    if let McapRecord::Message { header, data } = &rec {
-                        let i = **index;
-                        **index += 1;
-                        let time = Time(header.log_time.min(i64::MAX as u64) as i64);
-                        let (topic, _, enc) = channels.get(&header.channel_id).ok_or_else(|| {
-                            (
-                                None,
-                                ReadErrorKind::Corrupt(format!("message {i} on unknown channel {}", header.channel_id)),
-                            )
-                        })?;
-                        let role = *roles.entry(header.channel_id).or_insert_with(|| conv.role(topic));
-                        let Some(role) = role else {
-                            report.messages_ignored += 1;
-                            return Ok(None);
-                        };
-                        let loc = Location::Message { index: i, topic: topic.clone(), time };
-                        let res = (|| {
-                            if enc != "cdr" {
-                                return Err(ReadErrorKind::Unsupported(format!(
-                                    "message encoding `{enc}`, expected cdr"
-                                )));
-                            }
-                            let d = cdr::decoder(data).map_err(ReadErrorKind::BadMessage)?;
-                            conv.convert(role, time, d, report)
-                        })();
-                        return match res {
-                            Ok(Some(r)) => Ok(Some((r, loc))),
-                            Ok(None) => Ok(None),
-                            Err(k) => Err((Some(loc), k)),
-                        };
-                    }
-                    note(schemas, channels, &rec);
-                    Ok(None)
-                })?;
+            let State { schemas, channels, roles, conv, msg_index: index } = &mut *st;
+            let r = linear.next(|op, body| -> Result<Option<(Record, Location)>, Failure> {
+                let rec = mcap::parse_record(op, body).map_err(|e| (None, ReadErrorKind::Corrupt(e.to_string())))?;
+                if let McapRecord::Message { header, data } = &rec {
+                    let i = *index;
+                    *index += 1;
+                    let time = Time(header.log_time.min(i64::MAX as u64) as i64);
+                    let (topic, _, enc) = channels.get(&header.channel_id).ok_or_else(|| {
+                        (None, ReadErrorKind::Corrupt(format!("message {i} on unknown channel {}", header.channel_id)))
+                    })?;
+                    let role = *roles.entry(header.channel_id).or_insert_with(|| conv.role(topic));
+                    let Some(role) = role else {
+                        report.messages_ignored += 1;
+                        return Ok(None);
+                    };
+                    let loc = Location::Message { index: i, topic: topic.clone(), time };
+                    let res = (|| {
+                        if enc != "cdr" {
+                            return Err(ReadErrorKind::Unsupported(format!("message encoding `{enc}`, expected cdr")));
+                        }
+                        let d = cdr::decoder(data).map_err(ReadErrorKind::BadMessage)?;
+                        conv.convert(role, time, d, report)
+                    })();
+                    return match res {
+                        Ok(Some(r)) => Ok(Some((r, loc))),
+                        Ok(None) => Ok(None),
+                        Err(k) => Err((Some(loc), k)),
+                    };
+                }
+                note(schemas, channels, &rec);
+                Ok(None)
+            })?;
             match r {
                 Err(e) => return Some(Err(e)),
                 Ok(Ok(Some(x))) => return Some(Ok(x)),
@@ -271,7 +262,7 @@ impl Iterator for McapReader {
     fn next(&mut self) -> Option<Self::Item> {
         let path = self.linear.path.clone();
         let linear = &mut self.linear;
-        let mut st = (&mut self.schemas, &mut self.channels, &mut self.roles, &mut self.conv, &mut self.msg_index);
-        self.out.next_with(|rep| Self::step(linear, &mut st, rep), |_| path.clone())
+        let st = &mut self.st;
+        self.out.next_with(|rep| Self::step(linear, st, rep), |_| path.clone())
     }
 }
