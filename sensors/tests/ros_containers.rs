@@ -368,3 +368,54 @@ fn unindexed_bag_is_scanned_for_topics() {
     std::fs::write(&p, &b).unwrap();
     assert_same(&collect(Ros1BagReader::open(&p, &RosReadOptions::default()).unwrap()), &recs);
 }
+
+/// Converts flight-a to a bag and an MCAP file and reads them back: same stream, and timings.
+#[test]
+fn flight_a_through_bag_and_mcap() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/flight-a");
+    if !dir.is_dir() {
+        println!("note: {} is missing; skipping", dir.display());
+        return;
+    }
+    let t = std::time::Instant::now();
+    let recs = collect(DatasetReader::open(&dir, &DatasetReadOptions::default()).unwrap());
+    let t_dir = t.elapsed();
+    // Clouds are float32: compare against the f32-rounded directory stream.
+    let rounded: Vec<Record> = recs
+        .iter()
+        .map(|r| match r {
+            Record::Radar(s) => {
+                let mut s = s.clone();
+                for p in &mut s.points {
+                    p.position = p.position.map(|v| v as f32 as f64);
+                    p.doppler = p.doppler as f32 as f64;
+                    p.intensity = p.intensity.map(|v| v as f32 as f64);
+                }
+                Record::Radar(s)
+            }
+            r => r.clone(),
+        })
+        .collect();
+    let d = tempfile::tempdir().unwrap();
+    let o = RosWriteOptions { zero_cloud_stamps: true, trigger_topic: Some("/trigger".into()), ..Default::default() };
+    let (bag, mc) = (d.path().join("f.bag"), d.path().join("f.mcap"));
+    let t = std::time::Instant::now();
+    write_bag(&bag, &recs, &o);
+    write_mcap(&mc, &recs, &o);
+    let t_write = t.elapsed();
+    let t = std::time::Instant::now();
+    let from_bag = collect(Ros1BagReader::open(&bag, &RosReadOptions::default()).unwrap());
+    let t_bag = t.elapsed();
+    let t = std::time::Instant::now();
+    let from_mcap = collect(McapReader::open(&mc, &RosReadOptions::default()).unwrap());
+    let t_mcap = t.elapsed();
+    assert_same(&from_bag, &rounded);
+    assert_same(&from_mcap, &rounded);
+    let size = |p: &Path| std::fs::metadata(p).unwrap().len();
+    println!(
+        "flight-a: {} records; read dir {t_dir:?}, write bag+mcap {t_write:?}, read bag {t_bag:?} ({} B), read mcap {t_mcap:?} ({} B)",
+        recs.len(),
+        size(&bag),
+        size(&mc)
+    );
+}
