@@ -86,8 +86,8 @@ impl RestDetector {
             |s: &ImuSample| (s.accel.norm() - GRAVITY_MAGNITUDE).abs() <= accel_tol && s.gyro.norm() <= gyro_tol;
         let mut longest_s: f64 = 0.0;
         let mut run_start: Option<usize> = None;
-        let mut i = 0;
-        while i <= n {
+        // i == n closes a run that lasts to the end of the stream.
+        for i in 0..=n {
             let q = i < n && quiet(&samples[i]);
             match (q, run_start) {
                 (true, None) => run_start = Some(i),
@@ -102,7 +102,6 @@ impl RestDetector {
                 }
                 _ => {}
             }
-            i += 1;
         }
         Err(InitError::NoRestPeriod { needed_s: self.min_duration_s, longest_s, accel_tol, gyro_tol })
     }

@@ -21,7 +21,7 @@ pub type ImuError = SVector<f64, IMU_DOF>;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImuState {
     /// World-frame position of the IMU origin, m.
-    pub p: nalgebra::Vector3<f64>,
+    pub p: Vector3<f64>,
     /// R_WI, Hamilton: rotates IMU-frame vectors into the world.
     pub q: UnitQuaternion<f64>,
     /// World-frame velocity of the IMU origin, m/s.
