@@ -89,7 +89,7 @@ pub fn cdf(x: f64, dof: usize) -> f64 {
 
 /// The x with P(X <= x) = p, for 0 < p < 1 (0 and infinity at the ends).
 pub fn quantile(p: f64, dof: usize) -> f64 {
-    if !(p > 0.0) || dof == 0 {
+    if p.is_nan() || p <= 0.0 || dof == 0 {
         return 0.0;
     }
     if p >= 1.0 {

@@ -227,6 +227,28 @@ impl Filter {
         Ok(())
     }
 
+    /// Makes several fixed parameters estimated together with a joint prior `cov`
+    /// (over their DOFs, in the order given), e.g. an inertial state whose initial
+    /// attitude and accelerometer bias are correlated.
+    pub fn start_estimating_jointly(&mut self, ids: &[AnyBlockId], cov: &DMatrix<f64>) -> Result<()> {
+        let mut dof = 0;
+        for (i, &id) in ids.iter().enumerate() {
+            if self.state.is_estimated(id)? {
+                return Err(FilterError::AlreadyEstimated(self.state.name(id)?.to_string()));
+            }
+            if ids[..i].contains(&id) {
+                return Err(FilterError::DuplicateBlock(self.state.name(id)?.to_string()));
+            }
+            dof += self.state.dof(id)?;
+        }
+        check_prior("joint prior", cov, dof)?;
+        self.cov.append_independent(to_faer(cov).as_ref())?;
+        for &id in ids {
+            self.state.start_estimating(id)?;
+        }
+        Ok(())
+    }
+
     /// One step of a process model: nominal values move, and the covariance of its
     /// blocks is propagated (cross terms deferred, see [`Covariance`]).
     pub fn propagate<P: ProcessModel + ?Sized>(&mut self, model: &P, input: &P::Input) -> Result<()> {

@@ -62,12 +62,10 @@ impl Covariance {
             }
         }
 
-        match &mut self.pending {
-            Some(p) => {
-                matmul(p.tmp.as_mut(), Accum::Replace, phi, p.phi.as_ref(), 1.0, Par::Seq);
-                std::mem::swap(&mut p.phi, &mut p.tmp);
-            }
-            None => {} // a == the whole state: nothing deferred
+        // (When a is the whole state nothing is deferred.)
+        if let Some(p) = &mut self.pending {
+            matmul(p.tmp.as_mut(), Accum::Replace, phi, p.phi.as_ref(), 1.0, Par::Seq);
+            std::mem::swap(&mut p.phi, &mut p.tmp);
         }
         Ok(())
     }

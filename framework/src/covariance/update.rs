@@ -16,6 +16,7 @@ use crate::error::{FilterError, Result};
 use crate::gating::{Gating, GroupVerdict};
 use faer::linalg::matmul::matmul;
 use faer::linalg::triangular_solve::{solve_lower_triangular_in_place, solve_upper_triangular_in_place};
+use faer::linalg::matmul::triangular::BlockStructure;
 use faer::{Accum, Mat, MatRef, Par, Side};
 use serde::{Deserialize, Serialize};
 
@@ -160,7 +161,21 @@ impl Covariance {
 
         match form {
             UpdateForm::Standard => {
-                matmul(self.p.as_mut(), Accum::Add, x.transpose(), x.as_ref(), -1.0, Par::Seq);
+                // Only the lower triangle is computed (half the work), then mirrored,
+                // so P stays exactly symmetric.
+                faer::linalg::matmul::triangular::matmul(
+                    self.p.as_mut(),
+                    BlockStructure::TriangularLower,
+                    Accum::Add,
+                    x.transpose(),
+                    BlockStructure::Rectangular,
+                    x.as_ref(),
+                    BlockStructure::Rectangular,
+                    -1.0,
+                    Par::Seq,
+                );
+                self.mirror_lower();
+                return Ok(UpdateOutcome { dx: Some(dx), verdicts, accepted_rows: ma });
             }
             UpdateForm::Joseph => {
                 // K = Xᵀ L⁻¹, i.e. Kᵀ = L⁻ᵀ X.
@@ -192,21 +207,22 @@ impl Covariance {
     /// (G is d x d, row-major): the error reset after injecting a correction.
     pub(crate) fn apply_block_transform(&mut self, start: usize, d: usize, g: &[f64]) {
         let n = self.dim();
-        let mut row = vec![0.0; d];
-        for c in 0..n {
-            for (i, v) in row.iter_mut().enumerate() {
-                *v = (0..d).map(|j| g[i * d + j] * self.p[(start + j, c)]).sum();
-            }
-            for (i, v) in row.iter().enumerate() {
-                self.p[(start + i, c)] = *v;
-            }
-        }
-        for r in 0..n {
-            for (i, v) in row.iter_mut().enumerate() {
-                *v = (0..d).map(|j| self.p[(r, start + j)] * g[i * d + j]).sum();
-            }
-            for (i, v) in row.iter().enumerate() {
-                self.p[(r, start + i)] = *v;
+        let g = Mat::from_fn(d, d, |i, j| g[i * d + j]);
+        let mut rows = Mat::<f64>::zeros(d, n);
+        matmul(rows.as_mut(), Accum::Replace, g.as_ref(), self.p.as_ref().submatrix(start, 0, d, n), 1.0, Par::Seq);
+        self.p.as_mut().submatrix_mut(start, 0, d, n).copy_from(rows.as_ref());
+        let mut cols = Mat::<f64>::zeros(n, d);
+        matmul(cols.as_mut(), Accum::Replace, self.p.as_ref().submatrix(0, start, n, d), g.transpose(), 1.0, Par::Seq);
+        self.p.as_mut().submatrix_mut(0, start, n, d).copy_from(cols.as_ref());
+    }
+
+    /// Copies the strict lower triangle onto the upper one.
+    fn mirror_lower(&mut self) {
+        let n = self.dim();
+        for j in 0..n {
+            for i in (j + 1)..n {
+                let v = self.p[(i, j)];
+                self.p[(j, i)] = v;
             }
         }
     }
