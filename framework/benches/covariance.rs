@@ -40,7 +40,8 @@ fn rio_sized(landmarks: usize) -> Setup {
     let mut pool: LandmarkPool = LandmarkPool::new("lm", landmarks.max(1));
     let j = DMatrix::identity(3, 3);
     for i in 0..landmarks {
-        pool.insert(&mut f, Vector3::new(i as f64, 1.0, 0.0), &[(p.any(), j.clone())], Some((&j, &(&j * 0.01))), ()).unwrap();
+        pool.insert(&mut f, Vector3::new(i as f64, 1.0, 0.0), &[(p.any(), j.clone())], Some((&j, &(&j * 0.01))), ())
+            .unwrap();
     }
     Setup {
         filter: f,
@@ -119,6 +120,27 @@ fn dense_update(p: &mut Mat<f64>, h: &Mat<f64>, r: &Mat<f64>, noise: &Mat<f64>) 
     dx
 }
 
+/// The textbook Joseph form on full matrices, in faer: K = P Hᵀ S⁻¹, P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ.
+fn dense_joseph(p: &mut Mat<f64>, h: &Mat<f64>, noise: &Mat<f64>) {
+    let (n, m) = (p.nrows(), h.nrows());
+    let mut pht = Mat::<f64>::zeros(n, m);
+    matmul(pht.as_mut(), Accum::Replace, p.as_ref(), h.transpose(), 1.0, Par::Seq);
+    let mut s = noise.clone();
+    matmul(s.as_mut(), Accum::Add, h.as_ref(), pht.as_ref(), 1.0, Par::Seq);
+    let llt = s.llt(Side::Lower).unwrap();
+    // Kᵀ = S⁻¹ (P Hᵀ)ᵀ
+    let mut kt = pht.transpose().to_owned();
+    faer::linalg::solvers::Solve::solve_in_place(&llt, kt.as_mut());
+    let mut a = Mat::<f64>::identity(n, n);
+    matmul(a.as_mut(), Accum::Add, kt.transpose(), h.as_ref(), -1.0, Par::Seq);
+    let mut ap = Mat::<f64>::zeros(n, n);
+    matmul(ap.as_mut(), Accum::Replace, a.as_ref(), p.as_ref(), 1.0, Par::Seq);
+    let mut kr = Mat::<f64>::zeros(n, m);
+    matmul(kr.as_mut(), Accum::Replace, kt.transpose(), noise.as_ref(), 1.0, Par::Seq);
+    matmul(p.as_mut(), Accum::Replace, kr.as_ref(), kt.as_ref(), 1.0, Par::Seq);
+    matmul(p.as_mut(), Accum::Add, ap.as_ref(), a.transpose(), 1.0, Par::Seq);
+}
+
 fn bench_update(c: &mut Criterion) {
     let mut g = c.benchmark_group("update_15_cols");
     for (landmarks, rows) in [(25usize, 10usize), (25, 50), (25, 200), (50, 50)] {
@@ -126,8 +148,21 @@ fn bench_update(c: &mut Criterion) {
         let n = s.filter.state().dim();
         let lin = linearization(&s, rows);
         let label = format!("n{n}_m{rows}");
+        let mut no_reset = s.filter.clone();
+        *no_reset.options_mut() = eskf::FilterOptions { reset_jacobian: false, ..Default::default() };
+        g.bench_function(BenchmarkId::new("sparse_no_reset", &label), |b| {
+            b.iter_batched(
+                || no_reset.clone(),
+                |mut f| f.apply("bench", &lin, Gating::Off).unwrap(),
+                BatchSize::SmallInput,
+            )
+        });
         g.bench_function(BenchmarkId::new("sparse", &label), |b| {
-            b.iter_batched(|| s.filter.clone(), |mut f| f.apply("bench", &lin, Gating::Off).unwrap(), BatchSize::SmallInput)
+            b.iter_batched(
+                || s.filter.clone(),
+                |mut f| f.apply("bench", &lin, Gating::Off).unwrap(),
+                BatchSize::SmallInput,
+            )
         });
         // Dense: the same update with H widened to all n columns.
         let mut hfull = Mat::<f64>::zeros(rows, n);
@@ -144,6 +179,9 @@ fn bench_update(c: &mut Criterion) {
         let p0 = s.filter.clone().covariance().matrix().to_owned();
         g.bench_function(BenchmarkId::new("dense", &label), |b| {
             b.iter_batched(|| p0.clone(), |mut p| dense_update(&mut p, &hfull, &r, &noise), BatchSize::SmallInput)
+        });
+        g.bench_function(BenchmarkId::new("dense_joseph", &label), |b| {
+            b.iter_batched(|| p0.clone(), |mut p| dense_joseph(&mut p, &hfull, &noise), BatchSize::SmallInput)
         });
     }
     g.finish();

@@ -57,6 +57,10 @@ impl Filter {
         &self.options
     }
 
+    pub fn options_mut(&mut self) -> &mut FilterOptions {
+        &mut self.options
+    }
+
     pub fn state(&self) -> &State {
         &self.state
     }

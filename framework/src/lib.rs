@@ -44,3 +44,7 @@ pub use time::Time;
 
 /// SO(3) as used for orientation blocks: a Hamilton unit quaternion.
 pub type So3 = nalgebra::UnitQuaternion<f64>;
+
+/// The framework guide (docs/framework.md), compiled here so its examples are doc-tests.
+#[doc = include_str!("../../docs/framework.md")]
+pub mod guide {}

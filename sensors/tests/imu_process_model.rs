@@ -40,7 +40,13 @@ proptest! {
 
 #[test]
 fn filter_propagation_matches_the_pure_step_and_stays_symmetric() {
-    let state = ImuState { p: Vector3::zeros(), q: UnitQuaternion::identity(), v: Vector3::x(), b_a: Vector3::zeros(), b_g: Vector3::zeros() };
+    let state = ImuState {
+        p: Vector3::zeros(),
+        q: UnitQuaternion::identity(),
+        v: Vector3::x(),
+        b_a: Vector3::zeros(),
+        b_g: Vector3::zeros(),
+    };
     let mut filter = Filter::new();
     let blocks = ImuBlocks::add_to(&mut filter, &init_from_state(Time(0), state, &InitSigmas::default())).unwrap();
     let calib = filter.add_block("calibration", Vector3::zeros(), &[0.1; 3]).unwrap();

@@ -114,7 +114,7 @@ mod tests {
 
     #[test]
     fn exp_log_round_trip_across_angles() {
-        for &a in &[0.0, 1e-12, 1e-7, 1e-5, 1e-3, 0.5, 1.0, 3.0, 3.14159] {
+        for &a in &[0.0, 1e-12, 1e-7, 1e-5, 1e-3, 0.5, 1.0, 3.0, std::f64::consts::PI - 1e-6] {
             let v = Vector3::new(0.3, -0.5, 0.8).normalize() * a;
             assert_relative_eq!(log(&exp(&v)), v, epsilon = 1e-12);
         }

@@ -97,7 +97,10 @@ impl ProcessModel for ImuProcessModel {
 
     fn propagate(&self, state: &mut State, step: &ImuInterval, out: &mut Transition) -> Result<()> {
         if step.to.t <= step.from.t {
-            return Err(eskf::FilterError::model("imu", format!("interval from {} to {} is not positive", step.from.t, step.to.t)));
+            return Err(eskf::FilterError::model(
+                "imu",
+                format!("interval from {} to {} is not positive", step.from.t, step.to.t),
+            ));
         }
         let nominal = self.blocks.read(state)?;
         let prop = propagate(&nominal, &step.from, &step.to, &self.noise);
