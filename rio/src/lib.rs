@@ -1,1 +1,6 @@
-
+//! rio: radar-inertial odometry on the eskf framework.
+//!
+//! The radar plug-in set of Michalczyk, Scheiber, Jung and Weiss (2023): Doppler
+//! ego-velocity, trail-distance and landmark-distance measurement models,
+//! point preprocessing, Doppler unwrapping and RANSAC, association, and the
+//! estimator that runs them per scan. docs/rio.md has the maths.
