@@ -1,0 +1,146 @@
+//! The Doppler velocity of each point of the current scan (paper eq. 7).
+
+use super::{check_sigma, range_and_direction, RadarExtrinsics, DEFAULT_GATE_PROBABILITY};
+use eskf::so3::hat;
+use eskf::{BlockId, FilterError, Gating, Linearization, MeasurementModel, Result, So3, State};
+use nalgebra::{Matrix1x3, Vector3};
+use sensors::imu::ImuBlocks;
+use sensors::RadarPoint;
+
+const NAME: &str = "radar doppler";
+
+/// One current-scan detection used for its Doppler velocity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DopplerPoint {
+    /// `u = r/|r|`: the unit direction of the detection, radar frame.
+    pub direction: Vector3<f64>,
+    /// Measured Doppler velocity, m/s, positive when the range grows.
+    pub doppler: f64,
+}
+
+impl DopplerPoint {
+    /// Fails for a point closer than [`MIN_RANGE`](super::MIN_RANGE) (no direction) or non-finite input.
+    pub fn new(position: &Vector3<f64>, doppler: f64) -> Result<Self> {
+        let (_, direction) = range_and_direction(position, NAME, "point")?;
+        if !doppler.is_finite() {
+            return Err(FilterError::model(NAME, format!("doppler {doppler} is not finite")));
+        }
+        Ok(DopplerPoint { direction, doppler })
+    }
+}
+
+/// Doppler velocities of static points (paper eq. 7), one row per point:
+///
+/// ```text
+/// d_i = −u_iᵀ v_R + n_i,   n_i ~ N(0, σ²),   u_i = r_i/|r_i|
+/// v_R = R_IRᵀ (R_WIᵀ v_W + (ω̃ − b_g) × t_IR)
+/// ```
+///
+/// `v_R` is the radar's velocity in its own frame: the IMU velocity plus the lever-arm
+/// term of the rotation rate. The paper writes eq. 7 with `+rᵀ/|r|` and a sign
+/// convention for the Doppler that is the opposite of ours (docs/conventions.md:
+/// positive when the range grows). Jacobians (docs/rio-models.md):
+///
+/// ```text
+/// H_v = −uᵀ R_IRᵀ R_WIᵀ            H_θ = −uᵀ R_IRᵀ [R_WIᵀ v_W]×     H_bg = −uᵀ R_IRᵀ [t_IR]×
+/// H_t = −uᵀ R_IRᵀ [ω̃ − b_g]×       H_RIR = −uᵀ [v_R]×
+/// ```
+///
+/// Points must be static: the caller removes movers (RANSAC) before building the model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DopplerVelocity {
+    /// `v_W`, m/s.
+    pub velocity: BlockId<Vector3<f64>>,
+    /// `R_WI`.
+    pub orientation: BlockId<So3>,
+    /// `b_g`, rad/s.
+    pub gyro_bias: BlockId<Vector3<f64>>,
+    pub extrinsics: RadarExtrinsics,
+    /// `ω̃`: the gyroscope reading at the scan time (IMU frame), rad/s.
+    pub gyro: Vector3<f64>,
+    /// Doppler noise σ, m/s.
+    pub sigma: f64,
+    /// Chi-squared probability of the per-point gate.
+    pub probability: f64,
+    points: Vec<DopplerPoint>,
+}
+
+impl DopplerVelocity {
+    /// A model over `points` (radar frame) with Doppler noise `sigma` (m/s) and the default
+    /// per-point gate. Fails if a point is degenerate (closer than
+    /// [`MIN_RANGE`](super::MIN_RANGE)) or non-finite, or if `sigma` is not positive:
+    /// remove such points first.
+    pub fn new<'a>(
+        imu: &ImuBlocks,
+        extrinsics: RadarExtrinsics,
+        gyro: Vector3<f64>,
+        points: impl IntoIterator<Item = &'a RadarPoint>,
+        sigma: f64,
+    ) -> Result<Self> {
+        check_sigma(NAME, "doppler sigma", sigma)?;
+        if !gyro.iter().all(|w| w.is_finite()) {
+            return Err(FilterError::model(NAME, format!("gyroscope reading {gyro:?} is not finite")));
+        }
+        let points = points.into_iter().map(|p| DopplerPoint::new(&p.position, p.doppler)).collect::<Result<_>>()?;
+        Ok(DopplerVelocity {
+            velocity: imu.velocity,
+            orientation: imu.orientation,
+            gyro_bias: imu.gyro_bias,
+            extrinsics,
+            gyro,
+            sigma,
+            probability: DEFAULT_GATE_PROBABILITY,
+            points,
+        })
+    }
+
+    /// The points, in row order.
+    pub fn points(&self) -> &[DopplerPoint] {
+        &self.points
+    }
+
+    /// `v_R`, the radar's velocity in its own frame, at `state`.
+    pub fn radar_velocity(&self, state: &State) -> Result<Vector3<f64>> {
+        let v = state.get(self.velocity)?;
+        let r_wi = state.get(self.orientation)?;
+        let omega = self.gyro - state.get(self.gyro_bias)?;
+        let (t_ir, r_ir) = self.extrinsics.read_matrices(state)?;
+        Ok(r_ir.transpose() * (r_wi.inverse() * v + omega.cross(&t_ir)))
+    }
+}
+
+impl MeasurementModel for DopplerVelocity {
+    fn name(&self) -> &str {
+        NAME
+    }
+
+    fn linearize(&self, state: &State) -> Result<Linearization> {
+        let v_w = *state.get(self.velocity)?;
+        let r_wi = state.get(self.orientation)?.to_rotation_matrix().into_inner();
+        let omega = self.gyro - state.get(self.gyro_bias)?;
+        let (t_ir, r_ir) = self.extrinsics.read_matrices(state)?;
+        let v_body = r_wi.transpose() * v_w; // R_WIᵀ v_W
+        let v_radar = r_ir.transpose() * (v_body + omega.cross(&t_ir));
+        let (hat_v_body, hat_t, hat_omega, hat_v_radar) = (hat(&v_body), hat(&t_ir), hat(&omega), hat(&v_radar));
+        let variance = self.sigma * self.sigma;
+
+        let mut lin = Linearization::with_groups_of(self.points.len(), 1);
+        for (i, point) in self.points.iter().enumerate() {
+            let u = point.direction;
+            // −uᵀ R_IRᵀ: the direction's row in the IMU frame, shared by four Jacobians.
+            let a: Matrix1x3<f64> = -(r_ir * u).transpose();
+            lin.residual[i] = point.doppler + u.dot(&v_radar);
+            lin.set_jacobian(self.velocity, i, &(a * r_wi.transpose()));
+            lin.set_jacobian(self.orientation, i, &(a * hat_v_body));
+            lin.set_jacobian(self.gyro_bias, i, &(a * hat_t));
+            lin.set_jacobian(self.extrinsics.translation, i, &(a * hat_omega));
+            lin.set_jacobian(self.extrinsics.rotation, i, &(-u.transpose() * hat_v_radar));
+            lin.set_variance(i, variance);
+        }
+        Ok(lin)
+    }
+
+    fn gating(&self) -> Gating {
+        Gating::PerGroup { probability: self.probability }
+    }
+}
