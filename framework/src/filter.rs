@@ -352,14 +352,15 @@ impl Filter {
         let Some(dx) = &out.dx else { return Ok(report(false)) };
         self.state.boxplus_all(dx)?;
         if self.options.reset_jacobian {
-            let mut g = Vec::new();
+            let mut resets = Vec::new();
             for b in self.state.estimated_blocks() {
                 let r = self.state.error_range(b)?;
-                g.resize(r.len() * r.len(), 0.0);
+                let mut g = vec![0.0; r.len() * r.len()];
                 if self.state.reset_jacobian(b, &dx[r.clone()], &mut g)? {
-                    self.cov.apply_block_transform(r.start, r.len(), &g);
+                    resets.push((r.start, r.len(), g));
                 }
             }
+            self.cov.apply_block_transforms(&resets);
         }
         Ok(report(true))
     }

@@ -109,6 +109,43 @@ proptest! {
         prop_assert!((dx - dx_ref).abs().max() < 1e-8);
     }
 
+    /// With the reset Jacobian on, the update equals the dense update followed by
+    /// `G P Gᵀ`, G = I − ½[δθ]× on every SO(3) block and I elsewhere.
+    #[test]
+    fn update_then_reset_jacobian(rf in random_filter(FilterSpec::default()), rows in 1usize..8, seed in proptest::collection::vec(-1.0..1.0f64, 16..64)) {
+        let mut f = rf.filter;
+        let ids = vec![rf.position.any(), rf.orientation.any()];
+        let mut lin = Linearization::new(rows);
+        lin.set_jacobian(ids[0], 0, &random_matrix(rows, 3, &seed));
+        lin.set_jacobian(ids[1], 0, &random_matrix(rows, 3, &seed[3..]));
+        for i in 0..rows {
+            lin.residual[i] = seed[i % seed.len()];
+            lin.set_variance(i, 0.05);
+        }
+        let n = f.state().dim();
+        let mut index: Vec<usize> = f.state().error_range(ids[0]).unwrap().collect();
+        index.extend(f.state().error_range(ids[1]).unwrap());
+        let mut h = DMatrix::zeros(rows, 6);
+        h.view_mut((0, 0), (rows, 3)).copy_from(lin.jacobian(ids[0]).unwrap());
+        h.view_mut((0, 3), (rows, 3)).copy_from(lin.jacobian(ids[1]).unwrap());
+        let p0 = p_of(&mut f);
+        let (p_upd, dx) = dense::update(&p0, &dense::widen(n, &index, &h), &lin.residual, &lin.noise.to_matrix());
+        let mut g = DMatrix::<f64>::identity(n, n);
+        for b in f.state().blocks() {
+            if let (Some(o), true) = (b.offset, b.type_name.contains("Quaternion")) {
+                let d = nalgebra::Vector3::new(dx[o], dx[o + 1], dx[o + 2]);
+                g.view_mut((o, o), (3, 3)).copy_from(&(nalgebra::Matrix3::identity() - eskf::so3::hat(&d) * 0.5));
+            }
+        }
+        let p_upd_copy = p_upd.clone();
+        let reference = &g * p_upd * g.transpose();
+        f.apply("random", &lin, Gating::Off).unwrap();
+        let got = p_of(&mut f);
+        prop_assert!(dense::max_abs_diff(&got, &reference) < TOL * p0.abs().max().max(1.0), "diff {}", dense::max_abs_diff(&got, &reference));
+        // The reset matters at this size of correction, so the test can tell it is there.
+        prop_assert!(dense::max_abs_diff(&got, &p_upd_copy) > 1e-9 || dx.abs().max() < 1e-4);
+    }
+
     /// Cloning, landmark augmentation and marginalisation equal their dense versions.
     #[test]
     fn augmentation_and_marginalisation(mut rf in random_filter(FilterSpec::default()), which in any::<prop::sample::Index>()) {

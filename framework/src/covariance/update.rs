@@ -203,27 +203,63 @@ impl Covariance {
         Ok(UpdateOutcome { dx: Some(dx), verdicts, accepted_rows: ma })
     }
 
-    /// `P[b, ·] ← G P[b, ·]` and `P[·, b] ← P[·, b] Gᵀ` for one block's rows `b`
-    /// (G is d x d, row-major): the error reset after injecting a correction.
-    pub(crate) fn apply_block_transform(&mut self, start: usize, d: usize, g: &[f64]) {
+    /// `P ← G P Gᵀ` for a block-diagonal G that is the identity except on the listed
+    /// blocks: `(start, d, g)` with g d x d row-major. This is the error reset after
+    /// injecting a correction. Works on contiguous column slices: O(n Σd²).
+    pub(crate) fn apply_block_transforms(&mut self, blocks: &[(usize, usize, Vec<f64>)]) {
+        if blocks.is_empty() {
+            return;
+        }
         let n = self.dim();
-        let g = Mat::from_fn(d, d, |i, j| g[i * d + j]);
-        let mut rows = Mat::<f64>::zeros(d, n);
-        matmul(rows.as_mut(), Accum::Replace, g.as_ref(), self.p.as_ref().submatrix(start, 0, d, n), 1.0, Par::Seq);
-        self.p.as_mut().submatrix_mut(start, 0, d, n).copy_from(rows.as_ref());
-        let mut cols = Mat::<f64>::zeros(n, d);
-        matmul(cols.as_mut(), Accum::Replace, self.p.as_ref().submatrix(0, start, n, d), g.transpose(), 1.0, Par::Seq);
-        self.p.as_mut().submatrix_mut(0, start, n, d).copy_from(cols.as_ref());
+        let max_d = blocks.iter().map(|b| b.1).max().unwrap_or(0);
+        let mut buf = vec![0.0f64; max_d];
+        // Rows: P[b, c] ← G P[b, c] for every column c.
+        for c in 0..n {
+            let col = self.p.col_as_slice_mut(c);
+            for (start, d, g) in blocks {
+                transform_segment(&mut col[*start..*start + *d], g, &mut buf);
+            }
+        }
+        // Columns: P[·, b] ← P[·, b] Gᵀ, i.e. every row segment of the block's columns
+        // is multiplied by G. Work on a row-major copy of the d columns.
+        let mut rows = vec![0.0f64; n * max_d];
+        for (start, d, g) in blocks {
+            let (start, d) = (*start, *d);
+            for j in 0..d {
+                for (r, v) in self.p.col_as_slice(start + j).iter().enumerate() {
+                    rows[r * d + j] = *v;
+                }
+            }
+            for r in 0..n {
+                transform_segment(&mut rows[r * d..r * d + d], g, &mut buf);
+            }
+            for j in 0..d {
+                for (r, v) in self.p.col_as_slice_mut(start + j).iter_mut().enumerate() {
+                    *v = rows[r * d + j];
+                }
+            }
+        }
     }
 
     /// Copies the strict lower triangle onto the upper one.
     fn mirror_lower(&mut self) {
-        let n = self.dim();
-        for j in 0..n {
-            for i in (j + 1)..n {
-                let v = self.p[(i, j)];
-                self.p[(j, i)] = v;
-            }
-        }
+        let lower_transposed = self.p.transpose().to_owned();
+        self.p.as_mut().copy_from_strict_triangular_upper(lower_transposed.as_ref());
     }
+}
+
+/// `x ← G x` for a short segment, G row-major d x d (d = x.len()).
+#[inline]
+fn transform_segment(x: &mut [f64], g: &[f64], buf: &mut [f64]) {
+    if let (Ok(x3), Ok(g3)) = (<&mut [f64; 3]>::try_from(&mut *x), <&[f64; 9]>::try_from(g)) {
+        // SO(3), the common case: unrolled.
+        let [a, b, c] = *x3;
+        *x3 = [g3[0] * a + g3[1] * b + g3[2] * c, g3[3] * a + g3[4] * b + g3[5] * c, g3[6] * a + g3[7] * b + g3[8] * c];
+        return;
+    }
+    let d = x.len();
+    for i in 0..d {
+        buf[i] = (0..d).map(|j| g[i * d + j] * x[j]).sum();
+    }
+    x.copy_from_slice(&buf[..d]);
 }
