@@ -114,7 +114,7 @@ proptest! {
     #[test]
     fn update_then_reset_jacobian(rf in random_filter(FilterSpec::default()), rows in 1usize..8, seed in proptest::collection::vec(-1.0..1.0f64, 16..64)) {
         let mut f = rf.filter;
-        let ids = vec![rf.position.any(), rf.orientation.any()];
+        let ids = [rf.position.any(), rf.orientation.any()];
         let mut lin = Linearization::new(rows);
         lin.set_jacobian(ids[0], 0, &random_matrix(rows, 3, &seed));
         lin.set_jacobian(ids[1], 0, &random_matrix(rows, 3, &seed[3..]));
