@@ -119,3 +119,28 @@ fn a_point_at_the_current_radar_is_an_error() {
     let bad = TrailObservation { range: f64::NAN, ..obs };
     assert!(TrailDistance::new(s.pose(), s.extrinsics, vec![bad], 0.05, PointNoise::Isotropic { sigma: 0.05 }).is_err());
 }
+
+/// Through the filter: noise-free trail ranges are all accepted and leave the state
+/// where it is, with calibration estimated or fixed; an empty batch applies nothing.
+#[test]
+fn noise_free_update_through_the_filter() {
+    for seed_spec in [spec(), FilterSpec { clones: 3..4, ..spec() }] {
+        let mut s = one_scenario(seed_spec);
+        let rows: Vec<_> =
+            (0..6).map(|k| (k % s.clones.len(), spherical(2.0 + k as f64, 0.3 * k as f64 - 0.8, 0.1), 0.0)).collect();
+        let mut obs = observations(&s, &rows);
+        for o in &mut obs {
+            o.range = current_point(&s, o).norm();
+        }
+        let before = s.state().clone();
+        let model = TrailDistance::new(s.pose(), s.extrinsics, obs, 0.05, spherical_noise()).unwrap();
+        let report = s.filter.update(&model).unwrap();
+        assert_eq!(report.accepted_groups(), 6);
+        let moved = s.state().boxminus(&before).unwrap();
+        assert!(moved.iter().all(|d| d.abs() < 1e-9), "{moved:?}");
+        let empty = TrailDistance::new(s.pose(), s.extrinsics, Vec::new(), 0.05, spherical_noise()).unwrap();
+        let lin = empty.linearize(s.state()).unwrap();
+        assert_eq!(lin.rows(), 0);
+        assert!(!s.filter.update(&empty).unwrap().applied);
+    }
+}
