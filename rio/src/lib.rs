@@ -4,4 +4,7 @@
 //! ego-velocity, trail-distance and landmark-distance measurement models,
 //! point preprocessing, Doppler unwrapping and RANSAC, association, and the
 //! estimator that runs them per scan. docs/rio.md has the maths.
+pub mod doppler;
+pub mod matching;
 pub mod models;
+pub mod preprocess;

@@ -1,0 +1,2 @@
+pub mod ransac;
+pub mod unwrap;

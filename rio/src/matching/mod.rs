@@ -1,0 +1,3 @@
+//! Data association between radar scans.
+
+pub mod hungarian;
