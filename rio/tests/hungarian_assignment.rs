@@ -115,12 +115,43 @@ fn greedy_would_fail_here() {
     assert_eq!(a.total_cost, 4.0);
 }
 
+/// Maximum matching size by Kuhn's augmenting paths, for sizes brute force cannot reach.
+fn maximum_matching_size(allowed: &DMatrix<bool>) -> usize {
+    fn augment(row: usize, allowed: &DMatrix<bool>, seen: &mut [bool], row_of_col: &mut [Option<usize>]) -> bool {
+        for col in 0..allowed.ncols() {
+            if allowed[(row, col)] && !seen[col] {
+                seen[col] = true;
+                if row_of_col[col].is_none_or(|other| augment(other, allowed, seen, row_of_col)) {
+                    row_of_col[col] = Some(row);
+                    return true;
+                }
+            }
+        }
+        false
+    }
+    let mut row_of_col = vec![None; allowed.ncols()];
+    (0..allowed.nrows()).filter(|&r| augment(r, allowed, &mut vec![false; allowed.ncols()], &mut row_of_col)).count()
+}
+
+#[test]
+fn large_gated_problems_keep_the_maximum_number_of_pairs() {
+    let mut rng = sensors::trajectory::GaussianRng::new(12);
+    for (rows, cols, gate) in [(40, 60, 0.5), (60, 40, 1.0), (80, 80, 0.3), (50, 50, 2.0)] {
+        let costs = DMatrix::from_fn(rows, cols, |_, _| rng.uniform() * 10.0);
+        let a = assign(&costs, gate);
+        check_valid(&costs, gate, &a);
+        assert_eq!(a.pairs.len(), maximum_matching_size(&costs.map(|c| c <= gate)), "{rows} x {cols}, gate {gate}");
+    }
+}
+
 /// Release timing probe: `cargo test -p rio --release --test hungarian_assignment -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn timing_100_by_100() {
     let mut rng = sensors::trajectory::GaussianRng::new(3);
-    for (rows, cols, gate) in [(100, 100, f64::INFINITY), (100, 100, 1.0), (150, 150, 1.0), (60, 150, 1.0)] {
+    for (rows, cols, gate) in
+        [(100, 100, f64::INFINITY), (100, 100, 1.0), (100, 100, 0.2), (150, 150, 1.0), (60, 150, 1.0)]
+    {
         let costs = DMatrix::from_fn(rows, cols, |_, _| rng.uniform() * 10.0);
         let mut samples = Vec::new();
         for _ in 0..15 {

@@ -22,7 +22,7 @@ pub struct Assignment {
 
 /// Assigns rows to columns of `costs`; pairs with a non-finite cost or a cost above
 /// `gate` are forbidden (`gate = f64::INFINITY` forbids only non-finite costs; a
-/// NaN gate forbids everything). Ties go to the lower column index.
+/// NaN gate forbids everything). Ties are broken deterministically.
 pub fn assign(costs: &DMatrix<f64>, gate: f64) -> Assignment {
     assign_with(costs.nrows(), costs.ncols(), gate, |r, c| costs[(r, c)])
 }
@@ -30,23 +30,13 @@ pub fn assign(costs: &DMatrix<f64>, gate: f64) -> Assignment {
 /// [`assign`] for a cost given as a function of (row, column), so callers need not
 /// build a matrix.
 pub fn assign_with(rows: usize, cols: usize, gate: f64, cost: impl Fn(usize, usize) -> f64) -> Assignment {
-    // One row-major copy with the gate applied: the inner loop then reads one
-    // contiguous row, and forbidden entries are simply non-finite.
-    let gated = |r: usize, c: usize| {
-        let value = cost(r, c);
-        if value.is_finite() && value <= gate {
-            value
-        } else {
-            f64::INFINITY
-        }
-    };
     let transpose = rows > cols;
     let (n, m) = if transpose { (cols, rows) } else { (rows, cols) };
-    let mut table = Vec::with_capacity(n * m);
-    for i in 0..n {
-        table.extend((0..m).map(|j| if transpose { gated(j, i) } else { gated(i, j) }));
-    }
-    let mut pairs = shortest_augmenting_paths(n, m, &table);
+    let allowed = |i: usize, j: usize| {
+        let value = if transpose { cost(j, i) } else { cost(i, j) };
+        (value.is_finite() && value <= gate).then_some(value)
+    };
+    let mut pairs = shortest_augmenting_paths(&AllowedEdges::new(n, m, allowed));
     if transpose {
         pairs.iter_mut().for_each(|pair| *pair = (pair.1, pair.0));
     }
@@ -90,11 +80,40 @@ impl Sub for LexCost {
     }
 }
 
-/// The core, for `n ≤ m` and `costs` row-major `n × m`, forbidden entries non-finite.
-/// Columns are 1-based: `1..=m` real, `m + i` the private "unassigned" column of
-/// row `i`; column 0 is the search root. Returns (row, col) pairs of real columns,
-/// 0-based.
-fn shortest_augmenting_paths(n: usize, m: usize, costs: &[f64]) -> Vec<(usize, usize)> {
+/// The allowed pairs of an `n × m` problem (`n ≤ m`) as per-row lists, each row
+/// ending with its private "unassigned" column `m + 1 + i` (1-based columns; 0 is
+/// the search root). Gated problems are sparse, and the search below then only
+/// touches the columns it can reach.
+struct AllowedEdges {
+    n: usize,
+    m: usize,
+    row_start: Vec<usize>,
+    edges: Vec<(usize, LexCost)>,
+}
+
+impl AllowedEdges {
+    fn new(n: usize, m: usize, allowed: impl Fn(usize, usize) -> Option<f64>) -> Self {
+        let mut row_start = Vec::with_capacity(n + 1);
+        let mut edges = Vec::new();
+        for i in 0..n {
+            row_start.push(edges.len());
+            edges.extend((0..m).filter_map(|j| allowed(i, j).map(|cost| (j + 1, LexCost { unassigned: 0, cost }))));
+            edges.push((m + 1 + i, LexCost { unassigned: 1, cost: 0.0 }));
+        }
+        row_start.push(edges.len());
+        AllowedEdges { n, m, row_start, edges }
+    }
+
+    /// Edges of 1-based row `row`.
+    fn of_row(&self, row: usize) -> &[(usize, LexCost)] {
+        &self.edges[self.row_start[row - 1]..self.row_start[row]]
+    }
+}
+
+/// Successive shortest augmenting paths with potentials (Dijkstra on reduced
+/// costs), one search per row. Returns (row, col) pairs of real columns, 0-based.
+fn shortest_augmenting_paths(graph: &AllowedEdges) -> Vec<(usize, usize)> {
+    let (n, m) = (graph.n, graph.m);
     let columns = m + n;
     let mut row_potential = vec![LexCost::ZERO; n + 1];
     let mut col_potential = vec![LexCost::ZERO; columns + 1];
@@ -102,53 +121,36 @@ fn shortest_augmenting_paths(n: usize, m: usize, costs: &[f64]) -> Vec<(usize, u
     let mut previous_col = vec![0usize; columns + 1];
     let mut min_slack = vec![LexCost::INFINITE; columns + 1];
     let mut in_tree = vec![false; columns + 1];
-    // Unassigned columns reached in the current search: the only ones of the n that
-    // can have finite slack, so the scans below skip the others.
-    let mut reached_unassigned: Vec<usize> = Vec::with_capacity(n);
-    let unassigned_col = |row: usize| m + row;
+    // Columns with finite slack in the current search: the only candidates for the
+    // next step, and the only entries to reset afterwards.
+    let mut touched: Vec<usize> = Vec::with_capacity(columns);
 
     for row in 1..=n {
         row_of_col[0] = row;
-        min_slack[..=m].fill(LexCost::INFINITE);
-        in_tree[..=m].fill(false);
-        for &j in &reached_unassigned {
-            min_slack[j] = LexCost::INFINITE;
-            in_tree[j] = false;
-        }
-        reached_unassigned.clear();
         let mut col = 0;
         loop {
             in_tree[col] = true;
             let tree_row = row_of_col[col];
-            let own = unassigned_col(tree_row);
-            if !in_tree[own] && min_slack[own].is_infinite() {
-                reached_unassigned.push(own);
+            for &(j, edge) in graph.of_row(tree_row) {
+                if in_tree[j] {
+                    continue;
+                }
+                let slack = edge - row_potential[tree_row] - col_potential[j];
+                if slack.less_than(min_slack[j]) {
+                    if min_slack[j].is_infinite() {
+                        touched.push(j);
+                    }
+                    min_slack[j] = slack;
+                    previous_col[j] = col;
+                }
             }
             let mut delta = LexCost::INFINITE;
             let mut next_col = 0;
-            let mut relax = |j: usize, edge: Option<LexCost>, min_slack: &mut [LexCost]| {
-                if let Some(edge) = edge {
-                    let slack = edge - row_potential[tree_row] - col_potential[j];
-                    if slack.less_than(min_slack[j]) {
-                        min_slack[j] = slack;
-                        previous_col[j] = col;
-                    }
-                }
-                if min_slack[j].less_than(delta) {
+            for &j in &touched {
+                let better = min_slack[j].less_than(delta) || (min_slack[j] == delta && j < next_col);
+                if !in_tree[j] && better {
                     delta = min_slack[j];
                     next_col = j;
-                }
-            };
-            let row_costs = &costs[(tree_row - 1) * m..tree_row * m];
-            for (j, &cost) in (1..=m).zip(row_costs) {
-                if !in_tree[j] {
-                    relax(j, cost.is_finite().then_some(LexCost { unassigned: 0, cost }), &mut min_slack);
-                }
-            }
-            for &j in &reached_unassigned {
-                if !in_tree[j] {
-                    let edge = (j == own).then_some(LexCost { unassigned: 1, cost: 0.0 });
-                    relax(j, edge, &mut min_slack);
                 }
             }
             if next_col == 0 {
@@ -156,11 +158,12 @@ fn shortest_augmenting_paths(n: usize, m: usize, costs: &[f64]) -> Vec<(usize, u
                 // the row unmatched rather than loop.
                 break;
             }
-            for j in (0..=m).chain(reached_unassigned.iter().copied()) {
+            row_potential[row] = row_potential[row] + delta;
+            for &j in &touched {
                 if in_tree[j] {
                     row_potential[row_of_col[j]] = row_potential[row_of_col[j]] + delta;
                     col_potential[j] = col_potential[j] - delta;
-                } else if !min_slack[j].is_infinite() {
+                } else {
                     min_slack[j] = min_slack[j] - delta;
                 }
             }
@@ -169,7 +172,13 @@ fn shortest_augmenting_paths(n: usize, m: usize, costs: &[f64]) -> Vec<(usize, u
                 break;
             }
         }
-        if row_of_col[col] != 0 {
+        for &j in &touched {
+            min_slack[j] = LexCost::INFINITE;
+            in_tree[j] = false;
+        }
+        in_tree[0] = false;
+        touched.clear();
+        if col == 0 || row_of_col[col] != 0 {
             continue;
         }
         // Augment along the alternating path back to the root.
