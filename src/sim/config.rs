@@ -1,0 +1,122 @@
+//! The simulator's settings, loadable from TOML; every field has a default, so an
+//! empty file is the default mission.
+
+use super::error::SimError;
+use super::imu::ImuConfig;
+use super::radar::RadarConfig;
+use super::scenario::{MissionConfig, RandomFlightConfig, Scenario};
+use super::world::WorldConfig;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Everything that defines a simulation; with the same value it gives the same data.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimConfig {
+    /// Master seed: the world, random flight, IMU and radar draw from streams derived from it.
+    pub seed: u64,
+    /// Which flight: "mission" (default) or "random".
+    pub scenario: Scenario,
+    /// Time stamp of the first sample, s (e.g. 1700000000 to mimic Unix-time recordings).
+    pub start_time_s: f64,
+    /// Turns off the noise of both sensors (same as `imu.noise_free` and `radar.noise_free`).
+    pub noise_free: bool,
+    pub world: WorldConfig,
+    pub radar: RadarConfig,
+    pub imu: ImuConfig,
+    pub mission: MissionConfig,
+    pub random_flight: RandomFlightConfig,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            seed: 1,
+            scenario: Scenario::Mission,
+            start_time_s: 0.0,
+            noise_free: false,
+            world: WorldConfig::default(),
+            radar: RadarConfig::default(),
+            imu: ImuConfig::default(),
+            mission: MissionConfig::default(),
+            random_flight: RandomFlightConfig::default(),
+        }
+    }
+}
+
+impl SimConfig {
+    /// The default config of `scenario` with `seed`.
+    pub fn scenario(scenario: Scenario, seed: u64) -> Self {
+        SimConfig { scenario, seed, ..Default::default() }
+    }
+
+    pub fn from_toml_str(text: &str) -> Result<Self, SimError> {
+        let cfg: SimConfig = toml::from_str(text)?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    pub fn from_toml_file(path: impl AsRef<Path>) -> Result<Self, SimError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| SimError::Read { path: path.display().to_string(), source })?;
+        Self::from_toml_str(&text)
+    }
+
+    /// The config as TOML (written next to a simulated dataset, to reproduce it).
+    pub fn to_toml_string(&self) -> String {
+        // Plain data of numbers, strings and tables: serialisation cannot fail.
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Checks every setting; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), SimError> {
+        if !(self.start_time_s.is_finite() && self.start_time_s.abs() < 9.0e9) {
+            return Err(SimError::Config("start_time_s must be finite and within +-9e9 s".into()));
+        }
+        self.world.validate().map_err(SimError::Config)?;
+        self.radar.validate().map_err(SimError::Config)?;
+        self.imu.validate().map_err(SimError::Config)?;
+        match self.scenario {
+            Scenario::Mission => self.mission.validate(),
+            Scenario::Random => self.random_flight.validate(),
+        }
+        .map_err(SimError::Config)
+    }
+
+    /// The radar settings in effect (the master noise switch applied).
+    pub fn effective_radar(&self) -> RadarConfig {
+        RadarConfig { noise_free: self.radar.noise_free || self.noise_free, ..self.radar.clone() }
+    }
+
+    /// The IMU settings in effect (the master noise switch applied).
+    pub fn effective_imu(&self) -> ImuConfig {
+        ImuConfig { noise_free: self.imu.noise_free || self.noise_free, ..self.imu.clone() }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn toml_round_trip_and_partial_files() {
+        let cfg = SimConfig { seed: 9, scenario: Scenario::Random, start_time_s: 1.7e9, ..Default::default() };
+        assert_eq!(SimConfig::from_toml_str(&cfg.to_toml_string()).unwrap(), cfg);
+        let partial =
+            SimConfig::from_toml_str("seed = 4\nscenario = \"random\"\n[radar]\nclutter_fraction = 0.2\n").unwrap();
+        assert_eq!(partial.seed, 4);
+        assert_eq!(partial.radar.clutter_fraction, 0.2);
+        assert_eq!(partial.radar.rate_hz, 15.0);
+        assert_eq!(SimConfig::from_toml_str("").unwrap(), SimConfig::default());
+    }
+
+    #[test]
+    fn bad_settings_are_errors_not_panics() {
+        assert!(matches!(SimConfig::from_toml_str("[radar]\nrate_hz = -1.0\n"), Err(SimError::Config(_))));
+        assert!(matches!(SimConfig::from_toml_str("scenario = \"loop\"\n"), Err(SimError::Parse(_))));
+        assert!(matches!(SimConfig::from_toml_str("[radar]\nratehz = 1.0\n"), Err(SimError::Parse(_))));
+        assert!(SimConfig::from_toml_str("start_time_s = 1e300\n").is_err());
+        assert!(SimConfig::from_toml_file("/nonexistent/sim.toml").is_err());
+    }
+}
