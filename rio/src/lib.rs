@@ -4,7 +4,13 @@
 //! ego-velocity, trail-distance and landmark-distance measurement models,
 //! point preprocessing, Doppler unwrapping and RANSAC, association, and the
 //! estimator that runs them per scan. docs/rio.md has the maths.
+pub mod config;
 pub mod doppler;
+pub mod estimator;
 pub mod matching;
 pub mod models;
 pub mod preprocess;
+pub mod trails;
+
+pub use config::{Ablation, RioConfig};
+pub use estimator::{RioEstimator, ScanReport};

@@ -22,10 +22,15 @@ fn spherical_noise() -> PointNoise {
 /// current pose itself when it is past the end (the Jacobians of shared blocks add up).
 fn observations(s: &Scenario, rows: &[(usize, Vector3<f64>, f64)]) -> Vec<TrailObservation> {
     let clones: Vec<_> = s.clones.iter().collect();
+    // Every row its own detection (independent range errors).
     rows.iter()
-        .map(|(k, past, range)| match clones.get(*k) {
-            Some(c) => TrailObservation::new(c, *past, *range).unwrap(),
-            None => TrailObservation { clone: s.pose(), past_point: *past, range: *range },
+        .enumerate()
+        .map(|(i, (k, past, range))| {
+            let obs = match clones.get(*k) {
+                Some(c) => TrailObservation::new(c, *past, *range).unwrap(),
+                None => TrailObservation { clone: s.pose(), past_point: *past, range: *range, detection: 0 },
+            };
+            obs.of_detection(i)
         })
         .collect()
 }
@@ -111,7 +116,7 @@ fn a_point_at_the_current_radar_is_an_error() {
     let now = radar_in_world(s.state(), &s.pose(), &s.extrinsics);
     let past = radar_in_world(s.state(), &clone, &s.extrinsics);
     let origin_in_past = (past.inverse() * now * Point3::origin()).coords;
-    let obs = TrailObservation { clone, past_point: origin_in_past, range: 1.0 };
+    let obs = TrailObservation { clone, past_point: origin_in_past, range: 1.0, detection: 0 };
     let model =
         TrailDistance::new(s.pose(), s.extrinsics, vec![obs], 0.05, PointNoise::Isotropic { sigma: 0.05 }).unwrap();
     let err = model.linearize(s.state()).unwrap_err();
@@ -143,4 +148,24 @@ fn noise_free_update_through_the_filter() {
         assert_eq!(lin.rows(), 0);
         assert!(!s.filter.update(&empty).unwrap().applied);
     }
+}
+
+/// Rows that use one detection share its range error: the noise block has σ_d² off the
+/// diagonal, and the rows form one gating group.
+#[test]
+fn rows_of_one_detection_share_their_range_noise() {
+    let s = one_scenario(spec());
+    let clones: Vec<_> = s.clones.iter().collect();
+    let past = Vector3::new(3.0, 0.5, -0.2);
+    let obs: Vec<TrailObservation> = (0..3)
+        .map(|i| {
+            TrailObservation::new(clones[i % clones.len()], past, 3.0).unwrap().of_detection(if i < 2 { 7 } else { 8 })
+        })
+        .collect();
+    let model = TrailDistance::new(s.pose(), s.extrinsics, obs, 0.05, PointNoise::Isotropic { sigma: 0.05 }).unwrap();
+    let lin = model.linearize(s.state()).unwrap();
+    assert_eq!(lin.groups, vec![2, 1]);
+    let r = lin.noise.to_matrix();
+    assert!((r[(0, 1)] - 0.0025).abs() < 1e-15 && r[(0, 2)] == 0.0 && r[(1, 2)] == 0.0);
+    assert!(r[(0, 0)] > 0.0025 && r[(2, 2)] > 0.0025);
 }

@@ -16,12 +16,21 @@ pub struct TrailObservation {
     pub past_point: Vector3<f64>,
     /// `d`: the measured range of the matched current point, m.
     pub range: f64,
+    /// Observations with the same `detection` share one measured range (one current
+    /// detection matched to a trail with several past points): their range errors are
+    /// the same error, so those rows get a common noise term and are gated together.
+    pub detection: usize,
 }
 
 impl TrailObservation {
     /// `clone` must come from a FIFO cloning `[position, orientation]`.
     pub fn new(clone: &CloneEntry, past_point: Vector3<f64>, range: f64) -> Result<Self> {
-        Ok(TrailObservation { clone: PoseBlocks::of_clone(clone)?, past_point, range })
+        Ok(TrailObservation { clone: PoseBlocks::of_clone(clone)?, past_point, range, detection: 0 })
+    }
+
+    /// The same observation, tagged with the index of the current detection it uses.
+    pub fn of_detection(self, detection: usize) -> Self {
+        TrailObservation { detection, ..self }
     }
 }
 
@@ -34,7 +43,10 @@ impl TrailObservation {
 ///
 /// with the clone pose `(p_c, R_c)` of the time the past point `r_p` was seen. Both the
 /// current range and the past point are noisy: the row's variance is
-/// `σ_range² + J_p Σ_p J_pᵀ` with `J_p = ∂h/∂r_p` and `Σ_p` from [`PointNoise`].
+/// `σ_range² + J_p Σ_p J_pᵀ` with `J_p = ∂h/∂r_p` and `Σ_p` from [`PointNoise`]. Rows
+/// that use the same current detection (`TrailObservation::detection`, consecutive)
+/// share its range error: their noise block is `σ_range² 11ᵀ + diag(J_p Σ_p J_pᵀ)`, and
+/// they are gated as one group.
 ///
 /// `|R_IRᵀ y| = |y|`, so the model works with `y = R_WIᵀ(w − p_WI) − t_IR` in the IMU
 /// frame, `n = y/|y|`, `w = p_c + R_c m`, `m = t_IR + R_IR r_p` (docs/rio-models.md):
@@ -103,7 +115,21 @@ impl MeasurementModel for TrailDistance {
         let r_iw = r_wi.transpose();
         let range_variance = self.range_sigma * self.range_sigma;
 
-        let mut lin = Linearization::with_groups_of(self.observations.len(), 1);
+        let mut lin = Linearization::new(self.observations.len());
+        // Consecutive rows of one detection form one gating group with a shared range error.
+        lin.groups.clear();
+        for (i, obs) in self.observations.iter().enumerate() {
+            match i.checked_sub(1).map(|j| self.observations[j].detection) {
+                Some(prev) if prev == obs.detection => *lin.groups.last_mut().expect("group started") += 1,
+                _ => lin.groups.push(1),
+            }
+        }
+        let mut first = 0;
+        let mut shared = Vec::with_capacity(lin.groups.len());
+        for &len in &lin.groups {
+            shared.push((first, len));
+            first += len;
+        }
         for (i, obs) in self.observations.iter().enumerate() {
             let (p_c, r_c) = obs.clone.read(state)?;
             let m = t_ir + r_ir * obs.past_point; // IMU frame at the clone
@@ -134,7 +160,22 @@ impl MeasurementModel for TrailDistance {
 
             let sigma_past: Matrix3<f64> = self.past_point_noise.covariance(&obs.past_point)?;
             let past_variance = (j_past * sigma_past * j_past.transpose())[(0, 0)];
-            lin.set_variance(i, range_variance + past_variance);
+            lin.set_variance(i, past_variance);
+        }
+        // The range error of a detection is common to its rows: σ_d² in every entry of
+        // the group's block, on top of each row's own past-point variance.
+        let own: Vec<f64> = (0..self.observations.len())
+            .map(|i| match &lin.noise {
+                eskf::Noise::Diagonal(v) => v[i],
+                eskf::Noise::Full(m) => m[(i, i)],
+            })
+            .collect();
+        for (start, len) in shared {
+            let mut block = nalgebra::DMatrix::from_element(len, len, range_variance);
+            for k in 0..len {
+                block[(k, k)] += own[start + k];
+            }
+            lin.set_noise_block(start, &block);
         }
         Ok(lin)
     }

@@ -1,0 +1,235 @@
+//! Every setting of the estimator, in one serde struct (TOML). Defaults suit a TI
+//! AWR1843 on a small drone indoors, as in the paper (docs/rio.md lists them all).
+
+use crate::doppler::ransac::RansacConfig;
+use crate::doppler::unwrap::DopplerUnwrapConfig;
+use crate::models::{PointNoise, SphericalSigmas};
+use crate::preprocess::PointFilterConfig;
+use sensors::imu::ImuNoise;
+use serde::{Deserialize, Serialize};
+
+/// The whole configuration. Unknown keys are an error, so a typo is never silently ignored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RioConfig {
+    /// IMU noise densities and bias random walks. The default is [`drone_imu_noise`]:
+    /// a flight controller's MEMS IMU with propeller vibration.
+    pub imu: ImuNoise,
+    pub radar: RadarNoiseConfig,
+    pub preprocess: PointFilterConfig,
+    pub doppler_unwrap: DopplerUnwrapConfig,
+    pub ransac: RansacConfig,
+    pub gating: GatingConfig,
+    pub clones: CloneConfig,
+    pub trails: TrailConfig,
+    pub landmarks: LandmarkConfig,
+    pub calibration: CalibrationConfig,
+    pub updates: UpdateSwitches,
+}
+
+impl Default for RioConfig {
+    fn default() -> Self {
+        RioConfig {
+            imu: drone_imu_noise(),
+            radar: RadarNoiseConfig::default(),
+            preprocess: PointFilterConfig::default(),
+            doppler_unwrap: DopplerUnwrapConfig::default(),
+            ransac: RansacConfig::default(),
+            gating: GatingConfig::default(),
+            clones: CloneConfig::default(),
+            trails: TrailConfig::default(),
+            landmarks: LandmarkConfig::default(),
+            calibration: CalibrationConfig::default(),
+            updates: UpdateSwitches::default(),
+        }
+    }
+}
+
+/// IMU noise for a small drone in flight: the datasheet densities of a Pixhawk-class
+/// MEMS IMU (about 2e-3 m/s²/√Hz, 2e-4 rad/s/√Hz, `ImuNoise::default()`) raised
+/// about tenfold for propeller vibration, as flight-tested VIO/RIO configurations do
+/// (e.g. VINS-Mono's 0.08 and 0.004 for EuRoC). Accelerometer 0.03 m/s²/√Hz, gyroscope
+/// 0.003 rad/s/√Hz, bias random walks 1e-3 m/s³/√Hz and 1e-4 rad/s²/√Hz. A filter
+/// that assumes less noise than its IMU has is overconfident; set measured values
+/// where you have them.
+pub fn drone_imu_noise() -> ImuNoise {
+    ImuNoise {
+        accel_noise_density: 0.03,
+        gyro_noise_density: 0.003,
+        accel_bias_random_walk: 1e-3,
+        gyro_bias_random_walk: 1e-4,
+    }
+}
+
+impl RioConfig {
+    /// Parses TOML; unknown keys and wrong types are errors naming the key.
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        toml::from_str(text).map_err(|e| e.to_string())
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("the configuration is plain data")
+    }
+
+    /// The ablations the paper compares against (docs/rio.md).
+    pub fn ablation(mut self, ablation: Ablation) -> Self {
+        match ablation {
+            Ablation::Full => {}
+            Ablation::DopplerOnly => {
+                self.updates.trails = false;
+                self.updates.landmarks = false;
+            }
+            Ablation::NoLandmarks => self.updates.landmarks = false,
+            Ablation::NoTrails => self.updates.trails = false,
+            Ablation::FixedCalibration => self.calibration.estimate = false,
+        }
+        self
+    }
+}
+
+/// Named variants of the estimator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Ablation {
+    Full,
+    /// Doppler velocity updates only (close to EKF-RIO's loosely coupled idea).
+    DopplerOnly,
+    NoLandmarks,
+    NoTrails,
+    /// The extrinsics are fixed parameters (the paper's manual calibration).
+    FixedCalibration,
+}
+
+/// Radar measurement noise.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RadarNoiseConfig {
+    /// Range σ, m. Default 0.05.
+    pub range_sigma: f64,
+    /// Azimuth σ, degrees. Default 1.5.
+    pub azimuth_sigma_deg: f64,
+    /// Elevation σ, degrees. Default 3.
+    pub elevation_sigma_deg: f64,
+    /// Doppler σ, m/s. Default 0.05.
+    pub doppler_sigma: f64,
+}
+
+impl Default for RadarNoiseConfig {
+    fn default() -> Self {
+        RadarNoiseConfig { range_sigma: 0.05, azimuth_sigma_deg: 1.5, elevation_sigma_deg: 3.0, doppler_sigma: 0.05 }
+    }
+}
+
+impl RadarNoiseConfig {
+    /// The noise of a detection's position, for past trail points and landmark initialisation.
+    pub fn point_noise(&self) -> PointNoise {
+        PointNoise::Spherical(SphericalSigmas {
+            range: self.range_sigma,
+            azimuth: self.azimuth_sigma_deg.to_radians(),
+            elevation: self.elevation_sigma_deg.to_radians(),
+        })
+    }
+}
+
+/// Chi-squared gate probabilities, per update kind (each row is tested alone).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GatingConfig {
+    /// Per Doppler point. Default 0.99.
+    pub doppler: f64,
+    /// Per trail observation. Default 0.99.
+    pub trail: f64,
+    /// Per landmark observation. Default 0.99.
+    pub landmark: f64,
+}
+
+impl Default for GatingConfig {
+    fn default() -> Self {
+        GatingConfig { doppler: 0.99, trail: 0.99, landmark: 0.99 }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CloneConfig {
+    /// Pose clones kept (the paper's N). Default 7.
+    pub count: usize,
+}
+
+impl Default for CloneConfig {
+    fn default() -> Self {
+        CloneConfig { count: 7 }
+    }
+}
+
+/// How points are associated across scans (docs/rio.md, "Matching").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrailConfig {
+    /// Association gate: chi-squared probability of the Mahalanobis distance between a
+    /// predicted and a detected point (3 DOF), with both detections' noise and
+    /// `prediction_sigma`. Default 0.99.
+    pub gate_probability: f64,
+    /// Isotropic σ added for the uncertainty of the predicted pose, m. Default 0.05.
+    pub prediction_sigma: f64,
+    /// A match is dropped when a rival candidate is within this many squared
+    /// Mahalanobis units of it (docs/rio.md, "Matching"). Default 12.
+    pub ambiguity_margin: f64,
+    /// A trail detected in this many consecutive scans becomes a persistent landmark.
+    /// Default 7 (the authors' code).
+    pub promote_after: usize,
+}
+
+impl Default for TrailConfig {
+    fn default() -> Self {
+        TrailConfig { gate_probability: 0.99, prediction_sigma: 0.05, ambiguity_margin: 12.0, promote_after: 7 }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LandmarkConfig {
+    /// Pool size. Default 25.
+    pub capacity: usize,
+    /// A landmark not re-observed for this many scans is marginalised. Default 5.
+    pub max_unseen_scans: u64,
+}
+
+impl Default for LandmarkConfig {
+    fn default() -> Self {
+        LandmarkConfig { capacity: 25, max_unseen_scans: 5 }
+    }
+}
+
+/// The radar-to-IMU extrinsics: estimated online or fixed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CalibrationConfig {
+    /// Estimate `t_IR` and `R_IR` online. Default true.
+    pub estimate: bool,
+    /// Prior σ of the translation per axis, m. Default 0.05.
+    pub translation_sigma: f64,
+    /// Prior σ of the rotation per axis, degrees. Default 3.
+    pub rotation_sigma_deg: f64,
+}
+
+impl Default for CalibrationConfig {
+    fn default() -> Self {
+        CalibrationConfig { estimate: true, translation_sigma: 0.05, rotation_sigma_deg: 3.0 }
+    }
+}
+
+/// Which updates run (ablations).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct UpdateSwitches {
+    pub doppler: bool,
+    pub trails: bool,
+    pub landmarks: bool,
+}
+
+impl Default for UpdateSwitches {
+    fn default() -> Self {
+        UpdateSwitches { doppler: true, trails: true, landmarks: true }
+    }
+}

@@ -1,0 +1,193 @@
+//! The radar-inertial odometry estimator (paper section III).
+//!
+//! IMU samples propagate the state; each radar scan is processed at its own time
+//! (the estimator waits for the first IMU sample after the scan and interpolates):
+//!
+//! ```text
+//! scan --> preprocess --> clone the current pose into the FIFO
+//!      --> Doppler: unwrap aliasing, RANSAC inliers, per-point update (eq. 7)
+//!      --> associate detections with landmarks, then with trails (predicted into
+//!          the current radar frame, Mahalanobis gate, Hungarian assignment)
+//!      --> landmark-distance updates (eqs. 4, 6), trail-distance updates (eqs. 3, 5)
+//!      --> promote long trails to landmarks; retire unseen landmarks
+//!      --> report
+//! ```
+//! docs/rio.md describes every step and its configuration.
+
+mod report;
+mod scan;
+
+pub use report::{ScanReport, UpdateCounts};
+
+use crate::config::RioConfig;
+use crate::models::{Calibration, RadarExtrinsics};
+use crate::trails::Trails;
+use eskf::{CloneFifo, Filter, LandmarkPool, Result, Time};
+use nalgebra::{DMatrix, Vector3};
+use sensors::imu::{ImuBlocks, ImuInit, ImuInterval, ImuProcessModel, ImuState};
+use sensors::{Extrinsics, ImuSample, RadarScan};
+use std::collections::VecDeque;
+
+/// Bookkeeping of one persistent landmark.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LandmarkTrack {
+    /// Index of the scan it was last matched in.
+    pub last_seen: u64,
+    pub hits: usize,
+}
+
+/// IMU intervals longer than this are reported (the propagation still runs).
+const IMU_GAP_WARNING_S: f64 = 0.05;
+
+/// The estimator: a filter with IMU, calibration, clone and landmark blocks, plus trails.
+pub struct RioEstimator {
+    config: RioConfig,
+    filter: Filter,
+    imu: ImuBlocks,
+    process: ImuProcessModel,
+    extrinsics: RadarExtrinsics,
+    clones: CloneFifo,
+    landmarks: LandmarkPool<LandmarkTrack>,
+    trails: Trails,
+    /// The latest IMU sample the state has been propagated to.
+    last_imu: ImuSample,
+    pending: VecDeque<RadarScan>,
+    scan_index: u64,
+    warnings: Vec<String>,
+}
+
+impl RioEstimator {
+    /// A filter starting at `init` (its time and the IMU sample at that time) with the
+    /// radar extrinsics `extrinsics` (the initial guess when calibration is estimated).
+    pub fn new(config: RioConfig, init: &ImuInit, first_sample: ImuSample, extrinsics: &Extrinsics) -> Result<Self> {
+        let mut filter = Filter::new();
+        let imu = ImuBlocks::add_to(&mut filter, init)?;
+        let calibration = if config.calibration.estimate {
+            Calibration::Estimated {
+                translation_sigma: config.calibration.translation_sigma,
+                rotation_sigma: config.calibration.rotation_sigma_deg.to_radians(),
+            }
+        } else {
+            Calibration::Fixed
+        };
+        let extrinsics = RadarExtrinsics::add_to(&mut filter, extrinsics, calibration)?;
+        let clones = CloneFifo::new("clone", &[imu.position.any(), imu.orientation.any()], config.clones.count.max(1));
+        let landmarks = LandmarkPool::new("landmark", config.landmarks.capacity);
+        let process = ImuProcessModel::new(imu, config.imu);
+        Ok(RioEstimator {
+            config,
+            filter,
+            imu,
+            process,
+            extrinsics,
+            clones,
+            landmarks,
+            trails: Trails::default(),
+            last_imu: ImuSample { t: init.t, ..first_sample },
+            pending: VecDeque::new(),
+            scan_index: 0,
+            warnings: Vec::new(),
+        })
+    }
+
+    pub fn config(&self) -> &RioConfig {
+        &self.config
+    }
+
+    /// The time the state refers to.
+    pub fn time(&self) -> Time {
+        self.last_imu.t
+    }
+
+    /// The nominal IMU state.
+    pub fn imu_state(&self) -> ImuState {
+        self.imu.read(self.filter.state()).expect("the IMU blocks live as long as the estimator")
+    }
+
+    /// The current extrinsics estimate (or the fixed value).
+    pub fn extrinsics(&self) -> Extrinsics {
+        self.extrinsics.read(self.filter.state()).expect("the calibration blocks live as long as the estimator")
+    }
+
+    /// The 15 x 15 covariance of the IMU error state [δp, δθ, δv, δb_a, δb_g].
+    pub fn imu_covariance(&mut self) -> DMatrix<f64> {
+        self.filter.covariance_of(&self.imu.all()).expect("the IMU blocks are estimated")
+    }
+
+    /// Standard deviations of the extrinsics (translation m, rotation rad), if estimated.
+    pub fn extrinsics_sigmas(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let t = self.filter.sigmas(self.extrinsics.translation).ok()?;
+        let r = self.filter.sigmas(self.extrinsics.rotation).ok()?;
+        Some((Vector3::from_column_slice(&t), Vector3::from_column_slice(&r)))
+    }
+
+    /// The filter, for inspection (layout, covariance).
+    pub fn filter(&mut self) -> &mut Filter {
+        &mut self.filter
+    }
+
+    pub fn landmark_count(&self) -> usize {
+        self.landmarks.len()
+    }
+
+    /// Warnings about the IMU stream (gaps, out-of-order samples), drained.
+    pub fn take_warnings(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.warnings)
+    }
+
+    /// Queues a scan; it is processed once the IMU has reached its time. A scan older
+    /// than the state (it arrived after newer IMU samples) is processed at the
+    /// state's time, with a warning in its report.
+    pub fn push_scan(&mut self, scan: RadarScan) {
+        let at = self.pending.iter().position(|s| s.t > scan.t).unwrap_or(self.pending.len());
+        self.pending.insert(at, scan);
+    }
+
+    /// Propagates to `sample` and processes every queued scan up to its time.
+    /// Returns the reports of the scans processed.
+    pub fn push_imu(&mut self, sample: ImuSample) -> Result<Vec<ScanReport>> {
+        if sample.t <= self.last_imu.t {
+            self.warnings.push(format!("IMU sample at {} is not after {}: skipped", sample.t, self.last_imu.t));
+            return Ok(Vec::new());
+        }
+        let mut reports = Vec::new();
+        while let Some(scan) = self.pending.front() {
+            if scan.t > sample.t {
+                break;
+            }
+            let scan = self.pending.pop_front().expect("front exists");
+            let late = scan.t < self.last_imu.t;
+            if !late && scan.t > self.last_imu.t {
+                let at_scan = interpolate(&self.last_imu, &sample, scan.t);
+                self.propagate_to(at_scan)?;
+            }
+            let mut report = self.process_scan(&scan)?;
+            if late {
+                report.warnings.push(format!("late scan at {} processed at {}", scan.t, self.last_imu.t));
+            }
+            reports.push(report);
+        }
+        self.propagate_to(sample)?;
+        Ok(reports)
+    }
+
+    fn propagate_to(&mut self, sample: ImuSample) -> Result<()> {
+        let dt = sample.t.seconds_since(self.last_imu.t);
+        if dt <= 0.0 {
+            return Ok(());
+        }
+        if dt > IMU_GAP_WARNING_S {
+            self.warnings.push(format!("IMU gap of {dt:.3} s before {}", sample.t));
+        }
+        self.filter.propagate(&self.process, &ImuInterval { from: self.last_imu, to: sample })?;
+        self.last_imu = sample;
+        Ok(())
+    }
+}
+
+/// The IMU sample at `t` between `a` and `b`, linearly interpolated.
+fn interpolate(a: &ImuSample, b: &ImuSample, t: Time) -> ImuSample {
+    let span = b.t.seconds_since(a.t);
+    let s = if span > 0.0 { (t.seconds_since(a.t) / span).clamp(0.0, 1.0) } else { 1.0 };
+    ImuSample { t, accel: a.accel.lerp(&b.accel, s), gyro: a.gyro.lerp(&b.gyro, s) }
+}

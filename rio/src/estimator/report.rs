@@ -1,0 +1,40 @@
+//! What the estimator did with one radar scan, for logs, plots and counters.
+
+use crate::doppler::unwrap::UnwrapCounts;
+use crate::preprocess::PointFilterCounts;
+use eskf::Time;
+use serde::Serialize;
+
+/// Accepted and rejected rows of one kind of update in one scan.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct UpdateCounts {
+    pub accepted: usize,
+    pub rejected: usize,
+}
+
+/// The record of one radar scan.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ScanReport {
+    pub t: Time,
+    pub points_in: usize,
+    pub preprocess: PointFilterCounts,
+    pub unwrap: UnwrapCounts,
+    /// RANSAC inliers (0 when RANSAC failed).
+    pub ransac_inliers: usize,
+    /// Why RANSAC found no ego-velocity, if it did not.
+    pub ransac_failure: Option<String>,
+    pub doppler: UpdateCounts,
+    pub trail: UpdateCounts,
+    pub landmark: UpdateCounts,
+    /// Trails after the scan.
+    pub active_trails: usize,
+    /// Landmarks in the state after the scan.
+    pub landmarks: usize,
+    pub promoted: usize,
+    pub retired: usize,
+    pub clones: usize,
+    /// Wall time spent on the scan, seconds.
+    pub processing_s: f64,
+    /// Things the estimator had to skip or repair, in words.
+    pub warnings: Vec<String>,
+}

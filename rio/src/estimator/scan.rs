@@ -1,0 +1,233 @@
+//! The per-scan pipeline of the estimator.
+
+use super::{LandmarkTrack, RioEstimator, ScanReport, UpdateCounts};
+use crate::doppler::ransac::estimate_ego_velocity;
+use crate::doppler::unwrap::unwrap_points;
+use crate::matching::associate::{associate, UncertainPoint};
+use crate::models::{
+    initialize_landmark, DopplerVelocity, LandmarkDistance, LandmarkObservation, PoseBlocks, TrailDistance,
+    TrailObservation,
+};
+use crate::preprocess::filter_points;
+use eskf::{Result, UpdateReport};
+use nalgebra::{Matrix3, Vector3};
+use sensors::{RadarPoint, RadarScan};
+use std::time::Instant;
+
+fn counts(r: &UpdateReport) -> UpdateCounts {
+    UpdateCounts { accepted: r.accepted_groups(), rejected: r.rejected_groups() }
+}
+
+impl RioEstimator {
+    /// Runs one scan at the state's current time (the caller propagated to it).
+    pub(super) fn process_scan(&mut self, scan: &RadarScan) -> Result<ScanReport> {
+        let started = Instant::now();
+        self.scan_index += 1;
+        let mut report = ScanReport { t: scan.t, points_in: scan.points.len(), ..ScanReport::default() };
+        let cfg = self.config.clone();
+
+        let filtered = filter_points(&scan.points, &cfg.preprocess);
+        report.preprocess = filtered.counts;
+        let clone_seq = self.clones.push(&mut self.filter, scan.t)?.seq;
+
+        // Doppler: unwrap against the predicted radar velocity, RANSAC, update.
+        let v_r = self.predicted_radar_velocity()?;
+        let points = match unwrap_points(&filtered.points, &v_r, &cfg.doppler_unwrap) {
+            Ok(u) => {
+                report.unwrap = u.counts;
+                u.points
+            }
+            Err(e) => {
+                report.warnings.push(format!("Doppler unwrapping skipped: {e}"));
+                filtered.points.clone()
+            }
+        };
+        let static_points: Option<Vec<RadarPoint>> = match estimate_ego_velocity(&points, &cfg.ransac, self.scan_index)
+        {
+            Ok(est) => {
+                report.ransac_inliers = est.inliers.len();
+                Some(est.inliers.iter().map(|&i| points[i]).collect())
+            }
+            Err(e) => {
+                report.ransac_failure = Some(e.to_string());
+                None
+            }
+        };
+        if let (true, Some(inliers)) = (cfg.updates.doppler, &static_points) {
+            let mut model =
+                DopplerVelocity::new(&self.imu, self.extrinsics, self.last_imu.gyro, inliers, cfg.radar.doppler_sigma)?;
+            model.probability = cfg.gating.doppler;
+            report.doppler = counts(&self.filter.update(&model)?);
+        }
+
+        // Detections for matching: the static points when RANSAC found them, else all.
+        let detections: Vec<RadarPoint> = static_points.unwrap_or(points);
+        let noise = cfg.radar.point_noise();
+        let uncertain: Vec<UncertainPoint> = detections
+            .iter()
+            .map(|d| Ok(UncertainPoint { point: d.position, covariance: noise.covariance(&d.position)? }))
+            .collect::<Result<_>>()?;
+        let mut taken = vec![false; detections.len()];
+        let gate = eskf::chi2::quantile_cached(cfg.trails.gate_probability, 3);
+        let prediction_cov = Matrix3::identity() * cfg.trails.prediction_sigma.powi(2);
+        let current = PoseBlocks::of_imu(&self.imu);
+
+        // Landmarks: predict (eq. 6), associate, update.
+        if cfg.updates.landmarks && !self.landmarks.is_empty() {
+            let ids = self.landmarks.ids();
+            let mut predictions = Vec::with_capacity(ids.len());
+            for id in &ids {
+                let (point, rotation) = self.in_current_radar_frame(self.filter.state().get(*id)?)?;
+                let p_ll = self.filter.covariance_of(&[id.any()])?;
+                let p_ll = Matrix3::from_iterator(p_ll.iter().copied());
+                predictions.push(UncertainPoint {
+                    point,
+                    covariance: rotation * p_ll * rotation.transpose() + prediction_cov,
+                });
+            }
+            let pairs = associate(&predictions, &uncertain, gate, cfg.trails.ambiguity_margin);
+            let observations: Vec<LandmarkObservation> = pairs
+                .iter()
+                .map(|&(l, d)| LandmarkObservation { landmark: ids[l], range: detections[d].position.norm() })
+                .collect();
+            for &(l, d) in &pairs {
+                taken[d] = true;
+                if let Some(track) = self.landmarks.payload_mut(ids[l]) {
+                    track.last_seen = self.scan_index;
+                    track.hits += 1;
+                }
+            }
+            if !observations.is_empty() {
+                let mut model = LandmarkDistance::new(current, self.extrinsics, observations, cfg.radar.range_sigma)?;
+                model.probability = cfg.gating.landmark;
+                report.landmark = counts(&self.filter.update(&model)?);
+            }
+        }
+
+        // Trails: predict each trail's newest point through its clone (eq. 5), associate
+        // the remaining detections, update with the ranges, then grow, end and start trails.
+        let free: Vec<usize> = (0..detections.len()).filter(|&i| !taken[i]).collect();
+        let oldest_live = self.clones.oldest().map(|c| c.seq).unwrap_or(clone_seq);
+        let mut predictions = Vec::new();
+        let mut predicted_trails = Vec::new();
+        for (index, trail) in self.trails.iter().enumerate() {
+            let newest = trail.newest();
+            let Some(clone) = self.clones.by_seq(newest.clone_seq) else { continue };
+            let (point, rotation) = self.past_point_in_current_frame(&PoseBlocks::of_clone(clone)?, &newest.point)?;
+            let covariance = rotation * noise.covariance(&newest.point)? * rotation.transpose() + prediction_cov;
+            predictions.push(UncertainPoint { point, covariance });
+            predicted_trails.push(index);
+        }
+        let free_uncertain: Vec<UncertainPoint> = free.iter().map(|&i| uncertain[i]).collect();
+        let pairs = associate(&predictions, &free_uncertain, gate, cfg.trails.ambiguity_margin);
+        let mut observations = Vec::new();
+        let mut matches = Vec::with_capacity(pairs.len());
+        let mut matched_detection = vec![false; free.len()];
+        for &(p, f) in &pairs {
+            let trail = self.trails.get(predicted_trails[p]);
+            let detection = detections[free[f]].position;
+            for past in &trail.points {
+                if let Some(clone) = self.clones.by_seq(past.clone_seq) {
+                    observations.push(TrailObservation::new(clone, past.point, detection.norm())?.of_detection(f));
+                }
+            }
+            matches.push((predicted_trails[p], detection));
+            matched_detection[f] = true;
+        }
+        if cfg.updates.trails && !observations.is_empty() {
+            let mut model = TrailDistance::new(current, self.extrinsics, observations, cfg.radar.range_sigma, noise)?;
+            model.probability = cfg.gating.trail;
+            report.trail = counts(&self.filter.update(&model)?);
+        }
+        let unmatched = free.iter().zip(&matched_detection).filter(|(_, m)| !**m).map(|(&i, _)| detections[i].position);
+        self.trails.advance(&matches, unmatched, clone_seq, oldest_live);
+
+        if cfg.updates.landmarks {
+            report.promoted = self.promote_trails(cfg.trails.promote_after, &noise)?;
+        }
+        let (now, max_unseen) = (self.scan_index, cfg.landmarks.max_unseen_scans);
+        report.retired = self.landmarks.retain(&mut self.filter, |_, t| now - t.last_seen <= max_unseen)?;
+
+        report.active_trails = self.trails.len();
+        report.landmarks = self.landmarks.len();
+        report.clones = self.clones.len();
+        self.check_health(&mut report)?;
+        report.processing_s = started.elapsed().as_secs_f64();
+        Ok(report)
+    }
+
+    /// Promotes trails detected long enough into the landmark pool, from their newest
+    /// detection (this scan's). A full pool evicts its least recently seen landmark if
+    /// that was not seen in this scan; otherwise the promotion waits.
+    fn promote_trails(&mut self, promote_after: usize, noise: &crate::models::PointNoise) -> Result<usize> {
+        let mut promoted = 0;
+        for trail in self.trails.take_promotable(promote_after.max(1)) {
+            if self.landmarks.capacity() == 0 {
+                break;
+            }
+            if self.landmarks.is_full() {
+                let oldest = self.landmarks.iter().min_by_key(|(_, t)| t.last_seen).map(|(id, t)| (id, t.last_seen));
+                match oldest {
+                    Some((id, seen)) if seen < self.scan_index => {
+                        self.landmarks.remove(&mut self.filter, id)?;
+                    }
+                    _ => continue,
+                }
+            }
+            let current = PoseBlocks::of_imu(&self.imu);
+            let init =
+                initialize_landmark(self.filter.state(), &current, &self.extrinsics, &trail.newest().point, noise)?;
+            init.insert(&mut self.landmarks, &mut self.filter, LandmarkTrack { last_seen: self.scan_index, hits: 0 })?;
+            promoted += 1;
+        }
+        Ok(promoted)
+    }
+
+    /// v_R = R_IRᵀ (R_WIᵀ v_W + (ω̃ − b_g) × t_IR) at the current state.
+    fn predicted_radar_velocity(&self) -> Result<Vector3<f64>> {
+        let s = self.filter.state();
+        let (q, v, bg) = (s.get(self.imu.orientation)?, s.get(self.imu.velocity)?, s.get(self.imu.gyro_bias)?);
+        let ext = self.extrinsics.read(s)?;
+        let w = self.last_imu.gyro - bg;
+        Ok(ext.rotation.inverse() * (q.inverse() * v + w.cross(&ext.translation)))
+    }
+
+    /// A world point in the current radar frame (eq. 6), and the rotation world → radar.
+    fn in_current_radar_frame(&self, world: &Vector3<f64>) -> Result<(Vector3<f64>, Matrix3<f64>)> {
+        let s = self.filter.state();
+        let (p, q) = (s.get(self.imu.position)?, s.get(self.imu.orientation)?);
+        let ext = self.extrinsics.read(s)?;
+        let point = ext.rotation.inverse() * (q.inverse() * (world - p) - ext.translation);
+        let rotation = (ext.rotation.inverse() * q.inverse()).to_rotation_matrix().into_inner();
+        Ok((point, rotation))
+    }
+
+    /// A point seen in the radar frame of a past clone, in the current radar frame (eq. 5),
+    /// and the rotation from that past radar frame to the current one.
+    fn past_point_in_current_frame(
+        &self,
+        clone: &PoseBlocks,
+        past: &Vector3<f64>,
+    ) -> Result<(Vector3<f64>, Matrix3<f64>)> {
+        let s = self.filter.state();
+        let (pc, qc) = (s.get(clone.position)?, s.get(clone.orientation)?);
+        let ext = self.extrinsics.read(s)?;
+        let world = pc + qc * (ext.translation + ext.rotation * past);
+        let (point, world_to_radar) = self.in_current_radar_frame(&world)?;
+        let past_to_world = (qc * ext.rotation).to_rotation_matrix().into_inner();
+        Ok((point, world_to_radar * past_to_world))
+    }
+
+    /// Checks the state and covariance after a scan; a broken covariance is an error.
+    fn check_health(&mut self, report: &mut ScanReport) -> Result<()> {
+        if !self.filter.state().is_valid() {
+            return Err(eskf::FilterError::NonFinite("state after a radar scan".into()));
+        }
+        let diag = self.filter.covariance().diagonal();
+        if let Some(i) = diag.iter().position(|v| !v.is_finite() || *v < 0.0) {
+            report.warnings.push(format!("covariance diagonal entry {i} is {}", diag[i]));
+            return Err(eskf::FilterError::CovarianceBroken(format!("diagonal entry {i} is {}", diag[i])));
+        }
+        Ok(())
+    }
+}
