@@ -1,3 +1,4 @@
-//! The `rio` command's library: the radar-inertial simulator (and later the command's parts).
+//! The `rio` command's library: the radar-inertial simulator and running the estimator.
 
+pub mod run;
 pub mod sim;

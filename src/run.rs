@@ -1,0 +1,107 @@
+//! Running the estimator over a time-ordered stream of records, with what the
+//! summary, the metrics and the plots need.
+
+use eskf::Time;
+use rio::{RioConfig, RioEstimator, ScanReport};
+use sensors::imu::{init_from_state, ImuState, InitSigmas};
+use sensors::{Extrinsics, Record, StampedPose};
+use std::time::Instant;
+
+/// How the filter starts.
+#[derive(Clone, Copy, Debug)]
+pub enum Start {
+    /// From a given pose at rest (e.g. the first ground-truth pose, or the origin).
+    Pose(StampedPose),
+}
+
+/// One estimate at IMU rate.
+#[derive(Clone, Copy, Debug)]
+pub struct Estimate {
+    pub t: Time,
+    pub state: ImuState,
+    /// Position and orientation standard deviations, m and rad.
+    pub position_sigma: [f64; 3],
+    pub orientation_sigma: [f64; 3],
+}
+
+/// Everything one run produced.
+pub struct RunOutput {
+    pub estimates: Vec<Estimate>,
+    pub scans: Vec<ScanReport>,
+    pub final_extrinsics: Extrinsics,
+    pub imu_steps: usize,
+    /// Wall time of the whole run, seconds.
+    pub wall_s: f64,
+    pub warnings: Vec<String>,
+}
+
+/// Runs the estimator over `records` (time-ordered), starting at `start`, with the
+/// initial extrinsics `extrinsics`.
+pub fn run(records: &[Record], config: &RioConfig, extrinsics: &Extrinsics, start: Start) -> eskf::Result<RunOutput> {
+    let began = Instant::now();
+    let first_imu = records.iter().find_map(|r| if let Record::Imu(s) = r { Some(*s) } else { None });
+    let Some(first_imu) = first_imu else {
+        return Err(eskf::FilterError::model("run", "the recording has no IMU samples"));
+    };
+    let Start::Pose(pose) = start;
+    let state = ImuState {
+        p: pose.position,
+        q: pose.orientation,
+        v: Default::default(),
+        b_a: Default::default(),
+        b_g: Default::default(),
+    };
+    let init = init_from_state(first_imu.t, state, &InitSigmas::default());
+    let mut est = RioEstimator::new(config.clone(), &init, first_imu, extrinsics)?;
+    let mut out = RunOutput {
+        estimates: Vec::new(),
+        scans: Vec::new(),
+        final_extrinsics: *extrinsics,
+        imu_steps: 0,
+        wall_s: 0.0,
+        warnings: Vec::new(),
+    };
+    for r in records {
+        match r {
+            Record::Imu(s) if s.t > first_imu.t => {
+                out.scans.extend(est.push_imu(*s)?);
+                out.imu_steps += 1;
+                let cov = est.imu_covariance();
+                let sd = |i: usize| cov[(i, i)].max(0.0).sqrt();
+                out.estimates.push(Estimate {
+                    t: s.t,
+                    state: est.imu_state(),
+                    position_sigma: [sd(0), sd(1), sd(2)],
+                    orientation_sigma: [sd(3), sd(4), sd(5)],
+                });
+            }
+            Record::Radar(scan) => est.push_scan(scan.clone()),
+            _ => {}
+        }
+    }
+    out.final_extrinsics = est.extrinsics();
+    out.warnings = est.take_warnings();
+    out.wall_s = began.elapsed().as_secs_f64();
+    Ok(out)
+}
+
+/// Position errors of estimates against ground truth (nearest truth sample within 5 ms).
+pub fn position_errors(estimates: &[Estimate], truth: &[StampedPose]) -> Vec<(Time, nalgebra::Vector3<f64>)> {
+    let mut out = Vec::new();
+    let mut j = 0;
+    for e in estimates {
+        while j + 1 < truth.len() && truth[j + 1].t <= e.t {
+            j += 1;
+        }
+        let best = [j, (j + 1).min(truth.len().saturating_sub(1))]
+            .into_iter()
+            .filter_map(|k| truth.get(k))
+            .min_by_key(|g| (g.t.0 - e.t.0).abs());
+        if let Some(g) = best {
+            if (g.t.0 - e.t.0).abs() <= 5_000_000 {
+                out.push((e.t, e.state.p - g.position));
+            }
+        }
+    }
+    out
+}
