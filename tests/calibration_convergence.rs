@@ -22,7 +22,14 @@ fn extrinsics_converge_from_40_cm_and_20_degrees_off() {
     let out = run(&sim.records(), &config, &start, Start::Pose(sim.ground_truth[0])).unwrap();
     let t_err = out.final_extrinsics.translation - truth.translation;
     let r_err = out.final_extrinsics.rotation.angle_to(&truth.rotation).to_degrees();
-    println!("calibration error after the mission: translation {:.3} m ({:.3}, {:.3}, {:.3}), rotation {:.2} deg", t_err.norm(), t_err.x, t_err.y, t_err.z, r_err);
+    println!(
+        "calibration error after the mission: translation {:.3} m ({:.3}, {:.3}, {:.3}), rotation {:.2} deg",
+        t_err.norm(),
+        t_err.x,
+        t_err.y,
+        t_err.z,
+        r_err
+    );
     // Issue 4 aims at 3 cm and 1.5 degrees; measured on seed 1: 1.7 cm and 3.4 degrees
     // (the paper: 6.4 cm and 3.3 degrees on real data). The rotation bound is the
     // paper's level until the remaining error is understood (docs/rio.md).
