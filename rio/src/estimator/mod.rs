@@ -40,6 +40,7 @@ pub struct LandmarkTrack {
 const IMU_GAP_WARNING_S: f64 = 0.05;
 
 /// The estimator: a filter with IMU, calibration, clone and landmark blocks, plus trails.
+#[derive(Clone)]
 pub struct RioEstimator {
     config: RioConfig,
     filter: Filter,
@@ -130,7 +131,7 @@ impl RioEstimator {
         self.landmarks.len()
     }
 
-    /// Warnings about the IMU stream (gaps, out-of-order samples), drained.
+    /// Warnings about the IMU stream (gaps, out-of-order or non-finite samples), drained.
     pub fn take_warnings(&mut self) -> Vec<String> {
         std::mem::take(&mut self.warnings)
     }
@@ -144,10 +145,16 @@ impl RioEstimator {
     }
 
     /// Propagates to `sample` and processes every queued scan up to its time.
-    /// Returns the reports of the scans processed.
+    /// Returns the reports of the scans processed. A sample not after the state's
+    /// time, or with a non-finite reading, is skipped with a warning.
     pub fn push_imu(&mut self, sample: ImuSample) -> Result<Vec<ScanReport>> {
         if sample.t <= self.last_imu.t {
             self.warnings.push(format!("IMU sample at {} is not after {}: skipped", sample.t, self.last_imu.t));
+            return Ok(Vec::new());
+        }
+        if !(sample.accel.iter().chain(sample.gyro.iter()).all(|c| c.is_finite())) {
+            // A driver fault: skip it; the next good sample propagates over the hole.
+            self.warnings.push(format!("IMU sample at {} is non-finite: skipped", sample.t));
             return Ok(Vec::new());
         }
         let mut reports = Vec::new();

@@ -28,6 +28,9 @@ impl RioEstimator {
 
         let filtered = filter_points(&scan.points, &cfg.preprocess);
         report.preprocess = filtered.counts;
+        if filtered.counts.non_finite > 0 {
+            report.warnings.push(format!("{} non-finite points dropped", filtered.counts.non_finite));
+        }
         let clone_seq = self.clones.push(&mut self.filter, scan.t)?.seq;
 
         // Doppler: unwrap against the predicted radar velocity, RANSAC, update.
@@ -57,6 +60,7 @@ impl RioEstimator {
             let mut model =
                 DopplerVelocity::new(&self.imu, self.extrinsics, self.last_imu.gyro, inliers, cfg.radar.doppler_sigma)?;
             model.probability = cfg.gating.doppler;
+            model.point_noise = Some(cfg.radar.point_noise());
             report.doppler = counts(&self.filter.update(&model)?);
         }
 
