@@ -10,6 +10,12 @@
 //! directions are coplanar (every sample is degenerate). Per-point chi-squared gating
 //! rejects clutter instead, which works because the IMU keeps the predicted velocity
 //! within a few cm/s between scans.
+//!
+//! What the Dopplers cannot see: position and yaw (as with any Doppler-only RIO), and
+//! the velocity along the radar plane's normal at each instant. Mounted level, that
+//! normal is always vertical and the vertical velocity is never observed; pitched 45°
+//! (the paper's mounting, kept here) the normal turns with the yaw, so over a flight
+//! every direction is seen.
 
 mod planar_doppler;
 mod radar;
@@ -17,6 +23,7 @@ mod radar;
 use eskf::Filter;
 use planar_doppler::PlanarDoppler;
 use rio::models::{Calibration, RadarExtrinsics};
+use rio::preprocess::filter_points;
 use rio_cli::sim::simulate;
 use sensors::imu::{init_from_state, ImuBlocks, ImuInterval, ImuProcessModel, ImuState, InitSigmas};
 
@@ -31,10 +38,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let imu = ImuBlocks::add_to(&mut filter, &init_from_state(sim.imu[0].t, start, &InitSigmas::default()))?;
     let calibration = Calibration::Estimated { translation_sigma: 0.02, rotation_sigma: 2f64.to_radians() };
     let extrinsics = RadarExtrinsics::add_to(&mut filter, &sim.extrinsics, calibration)?;
-    // The estimator's process noise (rio's drone IMU, ~10x the datasheet): with only
-    // Dopplers, yaw is unobservable and the datasheet Q lets the filter grow overconfident in it.
+    // The estimator's process noise (rio's drone IMU, ~10x the simulated one): yaw is
+    // unobservable from Dopplers, and with the simulator's own Q the filter grows
+    // overconfident in it (velocity RMSE 0.46 m/s instead of 0.27, measured).
     let process = ImuProcessModel::new(imu, rio::config::drone_imu_noise());
     let beam = radar::BEAM_HALF_ELEVATION_DEG.to_radians();
+    let fov = radar::point_filter();
 
     let (mut sq_vel, mut sq_pos, mut n) = (0.0, 0.0, 0usize);
     let (mut accepted, mut rejected) = (0usize, 0usize);
@@ -43,7 +52,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         filter.propagate(&process, &ImuInterval { from: pair[0], to: pair[1] })?;
         // Scans are on IMU sample times (radar.rs); the reading at the scan is ω̃.
         while let Some(scan) = pending.next_if(|s| s.t <= pair[1].t) {
-            let model = PlanarDoppler::new(&imu, extrinsics, pair[1].gyro, &scan.points, radar::DOPPLER_SIGMA, beam)?;
+            let points = filter_points(&scan.points, &fov).points;
+            if points.is_empty() {
+                continue;
+            }
+            let model = PlanarDoppler::new(&imu, extrinsics, pair[1].gyro, &points, radar::DOPPLER_SIGMA, beam)?;
             let report = filter.update(&model)?;
             accepted += report.accepted_groups();
             rejected += report.rejected_groups();

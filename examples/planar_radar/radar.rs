@@ -3,6 +3,7 @@
 //! projection of every detection into the radar's plane, as such a radar reports it.
 
 use nalgebra::Vector3;
+use rio::preprocess::PointFilterConfig;
 use rio_cli::sim::SimConfig;
 use sensors::{RadarPoint, RadarScan};
 
@@ -18,11 +19,17 @@ pub fn sim_config(seed: u64) -> SimConfig {
     radar.rate_hz = 20.0; // divides the IMU's 200 Hz: every scan falls on an IMU sample
     radar.fov_elevation_deg = 2.0 * BEAM_HALF_ELEVATION_DEG;
     radar.doppler_sigma_m_s = DOPPLER_SIGMA;
-    radar.max_unambiguous_velocity_m_s = 20.0; // automotive chirps: no aliasing
-                                               // Mounting: the paper's (in front of the IMU, pitched 45° down). A level radar
-                                               // would never see the vertical velocity (main.rs explains); this one sees the floor
-                                               // ahead and, as the drone yaws, every direction of the velocity in turn.
+    // Automotive chirps: no Doppler aliasing at drone speeds.
+    radar.max_unambiguous_velocity_m_s = 20.0;
+    // Mounting: the paper's (in front of the IMU, pitched 45° down). A level radar
+    // would never see the vertical velocity (main.rs explains).
     cfg
+}
+
+/// The field of view the filter accepts. Elevation is always 0 after the projection,
+/// so only range and azimuth gate anything.
+pub fn point_filter() -> PointFilterConfig {
+    PointFilterConfig { min_range: 0.3, max_range: 10.0, max_abs_azimuth_deg: 60.0, ..PointFilterConfig::default() }
 }
 
 /// The scan as a range-azimuth radar reports it: `ρ [cos a, sin a, 0]` (range and
