@@ -56,8 +56,11 @@ fn real_main() -> Result<(), (i32, String)> {
     let sim_s = t0.elapsed().as_secs_f64();
     let records = sim.records();
     let truth: Vec<StampedPose> = sim.ground_truth.clone();
-    let start = Start::Pose(truth[0]);
-    let rio_config = RioConfig::default();
+    // Biases and tilt from the rest before take-off; position and yaw from the known start.
+    let start = Start::Rest { reference: Some(truth[0]) };
+    let mut rio_config = RioConfig::default();
+    // The simulated radar aliases Dopplers like a configured AWR1843; the estimator is told.
+    rio_config.doppler_unwrap.unambiguous_velocity = Some(config.radar.max_unambiguous_velocity_m_s);
     let out = run(&records, &rio_config, &sim.extrinsics, start).map_err(|e| (1, e.to_string()))?;
 
     let errors = position_errors(&out.estimates, &truth);

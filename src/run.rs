@@ -3,15 +3,72 @@
 
 use eskf::Time;
 use rio::{RioConfig, RioEstimator, ScanReport};
-use sensors::imu::{init_from_state, ImuState, InitSigmas};
-use sensors::{Extrinsics, Record, StampedPose};
+use sensors::imu::{init_from_rest, init_from_state, ImuInit, ImuState, InitSigmas, RestInitConfig};
+use sensors::{Extrinsics, ImuSample, Record, StampedPose};
 use std::time::Instant;
 
 /// How the filter starts.
 #[derive(Clone, Copy, Debug)]
 pub enum Start {
-    /// From a given pose at rest (e.g. the first ground-truth pose, or the origin).
+    /// From a given pose at rest (e.g. the first ground-truth pose), with zero biases.
     Pose(StampedPose),
+    /// From the rest period at the start of the recording (sensors::imu::init_from_rest):
+    /// roll, pitch and the biases from the IMU; position and yaw from `reference` if given
+    /// (e.g. the first ground-truth pose), else zero.
+    Rest { reference: Option<StampedPose> },
+}
+
+/// Seconds of IMU data searched for the initial rest period. Short on purpose: a
+/// threshold detector cannot tell a gentle vertical take-off from rest, so only the
+/// first seconds of a recording that starts at rest are used.
+const REST_SEARCH_S: f64 = 2.0;
+
+/// Yaw accuracy of a reference pose (ground truth or a known start), rad.
+const REFERENCE_YAW_SIGMA: f64 = 0.01;
+
+fn initial_state(records: &[Record], start: Start) -> eskf::Result<(ImuInit, ImuSample)> {
+    let imu: Vec<ImuSample> =
+        records.iter().filter_map(|r| if let Record::Imu(s) = r { Some(*s) } else { None }).collect();
+    let Some(first) = imu.first().copied() else {
+        return Err(eskf::FilterError::model("run", "the recording has no IMU samples"));
+    };
+    match start {
+        Start::Pose(pose) => {
+            let state = ImuState {
+                p: pose.position,
+                q: pose.orientation,
+                v: Default::default(),
+                b_a: Default::default(),
+                b_g: Default::default(),
+            };
+            Ok((init_from_state(first.t, state, &InitSigmas::default()), first))
+        }
+        Start::Rest { reference } => {
+            let window: Vec<ImuSample> =
+                imu.iter().take_while(|s| s.t.seconds_since(first.t) <= REST_SEARCH_S).copied().collect();
+            // Rest is detected against the IMU's datasheet noise, not the filter's
+            // vibration-inflated densities, which would mistake a gentle take-off for rest.
+            let (mut init, period) =
+                init_from_rest(&window, &sensors::imu::ImuNoise::default(), &RestInitConfig::default())
+                    .map_err(|e| eskf::FilterError::model("initialisation", e.to_string()))?;
+            if let Some(r) = reference {
+                // Keep the IMU's roll and pitch; take position and yaw from the reference.
+                let (roll, pitch, _) = init.state.q.euler_angles();
+                let (_, _, yaw) = r.orientation.euler_angles();
+                init.state.q = nalgebra::UnitQuaternion::from_euler_angles(roll, pitch, yaw);
+                init.state.p = r.position;
+                // The reference fixes yaw: replace rest's loose yaw prior (the body z axis
+                // is the world's at rest, to the tilt) by the reference's accuracy.
+                let yaw_row = sensors::imu::IDX_THETA + 2;
+                for k in 0..15 {
+                    init.covariance[(yaw_row, k)] = 0.0;
+                    init.covariance[(k, yaw_row)] = 0.0;
+                }
+                init.covariance[(yaw_row, yaw_row)] = REFERENCE_YAW_SIGMA * REFERENCE_YAW_SIGMA;
+            }
+            Ok((init, window[period.last]))
+        }
+    }
 }
 
 /// One estimate at IMU rate.
@@ -39,19 +96,7 @@ pub struct RunOutput {
 /// initial extrinsics `extrinsics`.
 pub fn run(records: &[Record], config: &RioConfig, extrinsics: &Extrinsics, start: Start) -> eskf::Result<RunOutput> {
     let began = Instant::now();
-    let first_imu = records.iter().find_map(|r| if let Record::Imu(s) = r { Some(*s) } else { None });
-    let Some(first_imu) = first_imu else {
-        return Err(eskf::FilterError::model("run", "the recording has no IMU samples"));
-    };
-    let Start::Pose(pose) = start;
-    let state = ImuState {
-        p: pose.position,
-        q: pose.orientation,
-        v: Default::default(),
-        b_a: Default::default(),
-        b_g: Default::default(),
-    };
-    let init = init_from_state(first_imu.t, state, &InitSigmas::default());
+    let (init, first_imu) = initial_state(records, start)?;
     let mut est = RioEstimator::new(config.clone(), &init, first_imu, extrinsics)?;
     let mut out = RunOutput {
         estimates: Vec::new(),
@@ -75,7 +120,7 @@ pub fn run(records: &[Record], config: &RioConfig, extrinsics: &Extrinsics, star
                     orientation_sigma: [sd(3), sd(4), sd(5)],
                 });
             }
-            Record::Radar(scan) => est.push_scan(scan.clone()),
+            Record::Radar(scan) if scan.t > first_imu.t => est.push_scan(scan.clone()),
             _ => {}
         }
     }

@@ -176,3 +176,33 @@ fn an_update_corrects_the_velocity() {
     let v = f.state().get(imu.velocity).unwrap();
     assert!((v - truth).norm() < 0.02, "velocity after one update {v}");
 }
+
+/// With `point_noise` set, each row's variance is σ² plus the direction error projected
+/// on the radar velocity, `g Σ_r gᵀ` with `g = ∂h/∂r` (checked by central differences).
+#[test]
+fn direction_noise_enters_the_row_variance() {
+    use rio::models::{PointNoise, SphericalSigmas};
+    let ext = paper_extrinsics();
+    let v_w = Vector3::new(0.8, -0.3, 0.2);
+    let (f, imu, extrinsics) = level_imu_filter(&ext, So3::identity(), v_w);
+    let position = Vector3::new(4.0, 1.0, -0.5);
+    let noise = PointNoise::Spherical(SphericalSigmas { range: 0.04, azimuth: 0.026, elevation: 0.052 });
+    let mut model =
+        DopplerVelocity::new(&imu, extrinsics, Vector3::zeros(), &points(&[position], &[0.0]), 0.05).unwrap();
+    let plain = model.linearize(f.state()).unwrap().noise.to_matrix()[(0, 0)];
+    model.point_noise = Some(noise);
+    let with = model.linearize(f.state()).unwrap().noise.to_matrix()[(0, 0)];
+    // h(r) = −(r/|r|)ᵀ v_R, differentiated numerically.
+    let v_r = model.radar_velocity(f.state()).unwrap();
+    let h = |r: Vector3<f64>| -(r / r.norm()).dot(&v_r);
+    let mut g = nalgebra::Matrix1x3::zeros();
+    for k in 0..3 {
+        let mut e = Vector3::zeros();
+        e[k] = 1e-6;
+        g[k] = (h(position + e) - h(position - e)) / 2e-6;
+    }
+    let expected = 0.05f64.powi(2) + (g * noise.covariance(&position).unwrap() * g.transpose())[(0, 0)];
+    assert!((plain - 0.0025).abs() < 1e-15);
+    assert!((with - expected).abs() < 1e-7 * expected, "{with} vs {expected}");
+    assert!(with > plain);
+}

@@ -1,5 +1,6 @@
 //! The Doppler velocity of each point of the current scan (paper eq. 7).
 
+use super::PointNoise;
 use super::{check_sigma, range_and_direction, RadarExtrinsics, DEFAULT_GATE_PROBABILITY};
 use eskf::so3::hat;
 use eskf::{BlockId, FilterError, Gating, Linearization, MeasurementModel, Result, So3, State};
@@ -16,6 +17,8 @@ pub struct DopplerPoint {
     pub direction: Vector3<f64>,
     /// Measured Doppler velocity, m/s, positive when the range grows.
     pub doppler: f64,
+    /// The detection's position (radar frame, m), for its direction noise.
+    pub position: Vector3<f64>,
 }
 
 impl DopplerPoint {
@@ -25,7 +28,7 @@ impl DopplerPoint {
         if !doppler.is_finite() {
             return Err(FilterError::model(NAME, format!("doppler {doppler} is not finite")));
         }
-        Ok(DopplerPoint { direction, doppler })
+        Ok(DopplerPoint { direction, doppler, position: *position })
     }
 }
 
@@ -62,6 +65,10 @@ pub struct DopplerVelocity {
     pub sigma: f64,
     /// Chi-squared probability of the per-point gate.
     pub probability: f64,
+    /// Noise of the detections' positions. When set, each row's variance also carries
+    /// the error of its direction: `σ² + g Σ_r gᵀ` with `g = ∂h/∂r = −v_Rᵀ (I − u uᵀ)/|r|`
+    /// (the direction is a noisy regressor, not a known constant). None: `σ²` only.
+    pub point_noise: Option<PointNoise>,
     points: Vec<DopplerPoint>,
 }
 
@@ -90,6 +97,7 @@ impl DopplerVelocity {
             gyro,
             sigma,
             probability: DEFAULT_GATE_PROBABILITY,
+            point_noise: None,
             points,
         })
     }
@@ -135,7 +143,16 @@ impl MeasurementModel for DopplerVelocity {
             lin.set_jacobian(self.gyro_bias, i, &(a * hat_t));
             lin.set_jacobian(self.extrinsics.translation, i, &(a * hat_omega));
             lin.set_jacobian(self.extrinsics.rotation, i, &(-u.transpose() * hat_v_radar));
-            lin.set_variance(i, variance);
+            let direction_variance = match &self.point_noise {
+                Some(noise) => {
+                    let range = point.position.norm();
+                    let g: Matrix1x3<f64> =
+                        -v_radar.transpose() * (nalgebra::Matrix3::identity() - u * u.transpose()) / range;
+                    (g * noise.covariance(&point.position)? * g.transpose())[(0, 0)]
+                }
+                None => 0.0,
+            };
+            lin.set_variance(i, variance + direction_variance);
         }
         Ok(lin)
     }
