@@ -29,13 +29,13 @@ struct Prepared {
     scan_sample: ImuSample,
 }
 
-fn prepare(sim: &Simulation) -> Prepared {
+fn prepare(sim: &Simulation, config: &RioConfig) -> Prepared {
     let records = sim.records();
     let first = sim.imu[0];
     let pose = sim.ground_truth[0];
     let state = ImuState { p: pose.position, q: pose.orientation, ..ImuState::default() };
     let init = init_from_state(first.t, state, &InitSigmas::default());
-    let mut est = RioEstimator::new(RioConfig::default(), &init, first, &sim.extrinsics).unwrap();
+    let mut est = RioEstimator::new(config.clone(), &init, first, &sim.extrinsics).unwrap();
     let mut i = 0;
     // Run to the first scan after the warm-up, and process it with its IMU sample.
     loop {
@@ -106,49 +106,54 @@ fn describe(name: &str, est: &mut RioEstimator, scan: Option<&RadarScan>) {
 
 fn bench_estimator(c: &mut Criterion) {
     let sim = simulate(&SimConfig::default()).unwrap();
-    let p = prepare(&sim);
+    let p = prepare(&sim, &RioConfig::default());
     let dense_sim = simulate(&dense_config()).unwrap();
-    let dense = prepare(&dense_sim);
-    {
-        let mut e = p.idle.clone();
-        describe("mission", &mut e, Some(&p.scan));
-        let mut e = dense.before_scan.clone();
-        describe("dense mission", &mut e, Some(&dense.scan));
-        eprintln!(
-            "dense mission: points per scan min {} median {} max {}",
-            dense_sim.stats.points_per_scan_min,
-            dense_sim.stats.points_per_scan_median,
-            dense_sim.stats.points_per_scan_max
-        );
+    let dense = prepare(&dense_sim, &RioConfig::default());
+    // With the defaults the simulated mission holds only 0-4 landmarks (few trails last
+    // the 7 scans a promotion needs); to measure at the paper's ~25, promote after 3
+    // scans and retire after 60 unseen ones.
+    let mut full_pool = RioConfig::default();
+    full_pool.trails.promote_after = 3;
+    full_pool.landmarks.max_unseen_scans = 60;
+    let full = prepare(&sim, &full_pool);
+    for (name, prepared) in [("mission", &p), ("mission, full pool", &full), ("dense mission", &dense)] {
+        let mut e = prepared.before_scan.clone();
+        describe(name, &mut e, Some(&prepared.scan));
     }
+    eprintln!(
+        "dense mission: points per scan min {} median {} max {}",
+        dense_sim.stats.points_per_scan_min,
+        dense_sim.stats.points_per_scan_median,
+        dense_sim.stats.points_per_scan_max
+    );
 
     let mut g = c.benchmark_group("estimator");
     g.sample_size(30).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_millis(1500));
 
-    // (a) One IMU step without a pending scan.
-    let sample = p.next_samples[0];
-    g.bench_function("imu_step", |b| {
-        b.iter_batched_ref(
-            || p.idle.clone(),
-            |e| black_box(e.push_imu(black_box(sample)).unwrap()),
-            BatchSize::SmallInput,
-        )
-    });
-    // The steps between two scans (the deferred cross terms accumulate over them);
-    // per step = this / their number.
-    let steps = p.next_samples.clone();
-    eprintln!("imu_steps_between_scans: {} steps", steps.len());
-    g.bench_function(format!("imu_steps_between_scans_x{}", steps.len()), |b| {
-        b.iter_batched_ref(
-            || p.idle.clone(),
-            |e| {
-                for s in &steps {
-                    black_box(e.push_imu(*s).unwrap());
-                }
-            },
-            BatchSize::SmallInput,
-        )
-    });
+    // (a) One IMU step without a pending scan, and the steps between two scans (the
+    // deferred cross terms accumulate over them; per step = this / their number).
+    for (name, prepared) in [("", &p), ("_full_pool", &full)] {
+        let sample = prepared.next_samples[0];
+        g.bench_function(format!("imu_step{name}"), |b| {
+            b.iter_batched_ref(
+                || prepared.idle.clone(),
+                |e| black_box(e.push_imu(black_box(sample)).unwrap()),
+                BatchSize::SmallInput,
+            )
+        });
+        let steps = prepared.next_samples.clone();
+        g.bench_function(format!("imu_steps_between_scans_x{}{name}", steps.len()), |b| {
+            b.iter_batched_ref(
+                || prepared.idle.clone(),
+                |e| {
+                    for s in &steps {
+                        black_box(e.push_imu(*s).unwrap());
+                    }
+                },
+                BatchSize::SmallInput,
+            )
+        });
+    }
 
     // (b) One radar scan: the push_imu that propagates to the scan, processes it and
     // propagates on to the sample.
@@ -156,6 +161,8 @@ fn bench_estimator(c: &mut Criterion) {
         ("scan_mission", &p, p.scan.clone()),
         ("scan_mission_points_x2", &p, duplicated(&p.scan, 2)),
         ("scan_mission_points_x4", &p, duplicated(&p.scan, 4)),
+        ("scan_mission_full_pool", &full, full.scan.clone()),
+        ("scan_mission_full_pool_points_x4", &full, duplicated(&full.scan, 4)),
         ("scan_dense_world", &dense, dense.scan.clone()),
     ];
     for (name, prepared, scan) in scan_cases {

@@ -38,6 +38,32 @@ pub struct Filter {
     options: FilterOptions,
     scratch: UpdateScratch,
     transition: Option<Transition>,
+    propagation: PropagationScratch,
+}
+
+/// Buffers of [`Filter::propagate`], reused across steps (one step allocates only
+/// the rollback copy of the model's block values).
+#[derive(Clone, Debug)]
+struct PropagationScratch {
+    /// Per model block: its error-state range, its offset in Φ, its DOF.
+    per_block: Vec<(Option<std::ops::Range<usize>>, usize, usize)>,
+    /// (error-state index, row in Φ) of the estimated dims, sorted.
+    pairs: Vec<(usize, usize)>,
+    index: Vec<usize>,
+    phi: Mat<f64>,
+    q: Mat<f64>,
+}
+
+impl Default for PropagationScratch {
+    fn default() -> Self {
+        PropagationScratch {
+            per_block: Vec::new(),
+            pairs: Vec::new(),
+            index: Vec::new(),
+            phi: Mat::zeros(0, 0),
+            q: Mat::zeros(0, 0),
+        }
+    }
 }
 
 fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
@@ -256,8 +282,11 @@ impl Filter {
     /// One step of a process model: nominal values move, and the covariance of its
     /// blocks is propagated (cross terms deferred, see [`Covariance`]).
     pub fn propagate<P: ProcessModel + ?Sized>(&mut self, model: &P, input: &P::Input) -> Result<()> {
-        // Error-state indices of each model block, in the model's order.
-        let mut per_block = Vec::with_capacity(model.blocks().len());
+        // Error-state indices of each model block, in the model's order. (An early
+        // return drops the scratch; the next step starts a new one.)
+        let mut scratch = std::mem::take(&mut self.propagation);
+        let per_block = &mut scratch.per_block;
+        per_block.clear();
         let mut k = 0;
         for &b in model.blocks() {
             let dof = self.state.dof(b)?;
@@ -286,18 +315,31 @@ impl Filter {
             return Err(FilterError::NonFinite(format!("state after process model '{}'", model.name())));
         }
         // Sort the estimated dims by error-state index; Φ and Q follow.
-        let mut pairs: Vec<(usize, usize)> = Vec::with_capacity(k);
-        for (range, start, _) in &per_block {
+        let PropagationScratch { per_block, pairs, index, phi, q } = &mut scratch;
+        pairs.clear();
+        for (range, start, _) in per_block.iter() {
             if let Some(r) = range {
                 pairs.extend(r.clone().enumerate().map(|(i, e)| (e, start + i)));
             }
         }
         pairs.sort_unstable();
-        let index: Vec<usize> = pairs.iter().map(|p| p.0).collect();
-        let phi = Mat::from_fn(pairs.len(), pairs.len(), |i, j| tr.phi[(pairs[i].1, pairs[j].1)]);
-        let q = Mat::from_fn(pairs.len(), pairs.len(), |i, j| tr.q[(pairs[i].1, pairs[j].1)]);
+        index.clear();
+        index.extend(pairs.iter().map(|p| p.0));
+        let m = pairs.len();
+        if phi.nrows() != m || phi.ncols() != m {
+            *phi = Mat::zeros(m, m);
+            *q = Mat::zeros(m, m);
+        }
+        for j in 0..m {
+            for i in 0..m {
+                phi[(i, j)] = tr.phi[(pairs[i].1, pairs[j].1)];
+                q[(i, j)] = tr.q[(pairs[i].1, pairs[j].1)];
+            }
+        }
         self.transition = Some(tr);
-        if let Err(e) = self.cov.propagate(&index, phi.as_ref(), q.as_ref()) {
+        let propagated = self.cov.propagate(index, phi.as_ref(), q.as_ref());
+        self.propagation = scratch;
+        if let Err(e) = propagated {
             self.state.restore_values(&mut trial);
             return Err(e);
         }

@@ -14,6 +14,9 @@ pub(crate) struct Pending {
     phi: Mat<f64>,
     /// Scratch for the k x k products.
     tmp: Mat<f64>,
+    /// Scratch for the gathered `P_aa` and for `Φ P_aa Φᵀ + Q`, reused across steps.
+    paa: Mat<f64>,
+    out: Mat<f64>,
 }
 
 impl Covariance {
@@ -46,24 +49,43 @@ impl Covariance {
         }
         let n = self.dim();
         if self.pending.is_none() && k < n {
-            self.pending = Some(Pending { index: index.to_vec(), phi: Mat::identity(k, k), tmp: Mat::zeros(k, k) });
+            self.pending = Some(Pending {
+                index: index.to_vec(),
+                phi: Mat::identity(k, k),
+                tmp: Mat::zeros(k, k),
+                paa: Mat::zeros(k, k),
+                out: Mat::zeros(k, k),
+            });
         }
 
-        // P_aa ← Φ P_aa Φᵀ + Q on a gathered copy.
-        let paa = Mat::from_fn(k, k, |i, j| self.p[(index[i], index[j])]);
-        let mut tmp = Mat::<f64>::zeros(k, k);
+        // P_aa ← Φ P_aa Φᵀ + Q on a gathered copy, in the pending set's buffers (no
+        // allocation per step) or, when a is the whole state, in local ones.
+        let Covariance { p: pm, pending } = self;
+        let mut local = None;
+        let (paa, tmp, out) = match pending {
+            Some(s) => (&mut s.paa, &mut s.tmp, &mut s.out),
+            None => {
+                let (a, b, c) = local.insert((Mat::zeros(k, k), Mat::zeros(k, k), Mat::zeros(k, k)));
+                (a, b, c)
+            }
+        };
+        for j in 0..k {
+            for i in 0..k {
+                paa[(i, j)] = pm[(index[i], index[j])];
+            }
+        }
         matmul(tmp.as_mut(), Accum::Replace, phi, paa.as_ref(), 1.0, Par::Seq);
-        let mut out = q.to_owned();
+        out.copy_from(q);
         matmul(out.as_mut(), Accum::Add, tmp.as_ref(), phi.transpose(), 1.0, Par::Seq);
         for j in 0..k {
             for i in 0..k {
                 // Average with the transpose so P_aa stays exactly symmetric.
-                self.p[(index[i], index[j])] = 0.5 * (out[(i, j)] + out[(j, i)]);
+                pm[(index[i], index[j])] = 0.5 * (out[(i, j)] + out[(j, i)]);
             }
         }
 
         // (When a is the whole state nothing is deferred.)
-        if let Some(p) = &mut self.pending {
+        if let Some(p) = pending {
             matmul(p.tmp.as_mut(), Accum::Replace, phi, p.phi.as_ref(), 1.0, Par::Seq);
             std::mem::swap(&mut p.phi, &mut p.tmp);
         }
