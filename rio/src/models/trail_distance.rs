@@ -160,20 +160,17 @@ impl MeasurementModel for TrailDistance {
 
             let sigma_past: Matrix3<f64> = self.past_point_noise.covariance(&obs.past_point)?;
             let past_variance = (j_past * sigma_past * j_past.transpose())[(0, 0)];
-            lin.set_variance(i, past_variance);
+            lin.set_variance(i, range_variance + past_variance);
         }
-        // The range error of a detection is common to its rows: σ_d² in every entry of
-        // the group's block, on top of each row's own past-point variance.
-        let own: Vec<f64> = (0..self.observations.len())
-            .map(|i| match &lin.noise {
-                eskf::Noise::Diagonal(v) => v[i],
-                eskf::Noise::Full(m) => m[(i, i)],
-            })
-            .collect();
-        for (start, len) in shared {
+        // The range error of a detection is common to its rows: σ_d² also off the
+        // diagonal of the group's block (the noise stays diagonal when no group shares).
+        for (start, len) in shared.into_iter().filter(|(_, len)| *len > 1) {
             let mut block = nalgebra::DMatrix::from_element(len, len, range_variance);
             for k in 0..len {
-                block[(k, k)] += own[start + k];
+                block[(k, k)] = match &lin.noise {
+                    eskf::Noise::Diagonal(v) => v[start + k],
+                    eskf::Noise::Full(m) => m[(start + k, start + k)],
+                };
             }
             lin.set_noise_block(start, &block);
         }
