@@ -1,4 +1,5 @@
 //! The `rio` command's library: the radar-inertial simulator and running the estimator.
 
+pub mod eval;
 pub mod run;
 pub mod sim;
