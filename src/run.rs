@@ -79,6 +79,10 @@ pub struct Estimate {
     /// Position and orientation standard deviations, m and rad.
     pub position_sigma: [f64; 3],
     pub orientation_sigma: [f64; 3],
+    /// Diagonal of the IMU error-state covariance [δp, δθ, δv, δb_a, δb_g].
+    pub imu_variance: [f64; 15],
+    /// The radar-to-IMU extrinsics estimated at this time.
+    pub extrinsics: Extrinsics,
 }
 
 /// Everything one run produced.
@@ -95,6 +99,20 @@ pub struct RunOutput {
 /// Runs the estimator over `records` (time-ordered), starting at `start`, with the
 /// initial extrinsics `extrinsics`.
 pub fn run(records: &[Record], config: &RioConfig, extrinsics: &Extrinsics, start: Start) -> eskf::Result<RunOutput> {
+    run_with_progress(records, config, extrinsics, start, &mut |_| {})
+}
+
+/// Records between two calls of the progress callback of [`run_with_progress`].
+pub const PROGRESS_EVERY: usize = 1000;
+
+/// [`run`], calling `progress(records_done)` every [`PROGRESS_EVERY`] records and at the end.
+pub fn run_with_progress(
+    records: &[Record],
+    config: &RioConfig,
+    extrinsics: &Extrinsics,
+    start: Start,
+    progress: &mut dyn FnMut(usize),
+) -> eskf::Result<RunOutput> {
     let began = Instant::now();
     let (init, first_imu) = initial_state(records, start)?;
     let mut est = RioEstimator::new(config.clone(), &init, first_imu, extrinsics)?;
@@ -106,7 +124,10 @@ pub fn run(records: &[Record], config: &RioConfig, extrinsics: &Extrinsics, star
         wall_s: 0.0,
         warnings: Vec::new(),
     };
-    for r in records {
+    for (i, r) in records.iter().enumerate() {
+        if i % PROGRESS_EVERY == 0 {
+            progress(i);
+        }
         match r {
             Record::Imu(s) if s.t > first_imu.t => {
                 out.scans.extend(est.push_imu(*s)?);
@@ -118,12 +139,15 @@ pub fn run(records: &[Record], config: &RioConfig, extrinsics: &Extrinsics, star
                     state: est.imu_state(),
                     position_sigma: [sd(0), sd(1), sd(2)],
                     orientation_sigma: [sd(3), sd(4), sd(5)],
+                    imu_variance: std::array::from_fn(|k| cov[(k, k)]),
+                    extrinsics: est.extrinsics(),
                 });
             }
             Record::Radar(scan) if scan.t > first_imu.t => est.push_scan(scan.clone()),
             _ => {}
         }
     }
+    progress(records.len());
     out.final_extrinsics = est.extrinsics();
     out.warnings = est.take_warnings();
     out.wall_s = began.elapsed().as_secs_f64();

@@ -1,0 +1,256 @@
+//! The command line (clap derive). docs/cli.md describes every option; scripts rely on
+//! the names, so change them only with care.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// Where `rio` and `rio run` write their output folder by default.
+pub const DEFAULT_OUT: &str = "rio-output";
+
+const EXAMPLES: &str = "\
+Examples:
+  rio                                   simulate the built-in mission, run, write rio-output/
+  rio simulate --out flight --bag --mcap
+  rio run flight --out flight-run       run a dataset directory
+  rio run flight/recording.bag --imu-topic /imu --radar-topic /ti_mmwave/radar_scan_pcl
+  rio run flight --ablation doppler-only --start ground-truth
+
+Exit codes: 0 success, 2 bad input or usage, 1 internal failure. See docs/cli.md.";
+
+/// rio: radar-inertial odometry (Michalczyk et al. 2023) in Rust.
+///
+/// With no subcommand: simulate the built-in mission (a drone flying a closed loop twice in
+/// a room, TI AWR1843-like radar at 15 Hz, 200 Hz IMU), run the estimator on it, print the
+/// summary and write the output folder (default rio-output/).
+#[derive(Debug, Parser)]
+#[command(name = "rio", version, after_help = EXAMPLES, args_conflicts_with_subcommands = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+
+    /// Seed of the simulated world and sensor noise (built-in mission only).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub seed: u64,
+
+    /// Output folder (created if missing; files in it are overwritten).
+    #[arg(long, value_name = "DIR", default_value = DEFAULT_OUT)]
+    pub out: PathBuf,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the estimator on a recording (or the built-in simulated flight) and write the output folder.
+    #[command(after_help = RUN_EXAMPLES)]
+    Run(RunArgs),
+    /// Simulate a flight and write it as a dataset directory (optionally also a ROS 1 bag and an MCAP).
+    #[command(after_help = SIMULATE_EXAMPLES)]
+    Simulate(SimulateArgs),
+    // `rio eval` (metrics, plots and report.html from src/eval/) is wired here as
+    // `Eval(EvalArgs)`, dispatched in cli::dispatch.
+}
+
+const RUN_EXAMPLES: &str = "\
+Examples:
+  rio run                                   the built-in simulated mission
+  rio run flight --out flight-run           a dataset directory (imu.csv, radar.csv, ...)
+  rio run flight.mcap --calibration calib.toml --radar-stamp trigger
+  rio run flight.bag --ablation fixed-calibration --start ground-truth";
+
+const SIMULATE_EXAMPLES: &str = "\
+Examples:
+  rio simulate --out flight                     the built-in mission, seed 1
+  rio simulate --out r7 --scenario random --seed 7 --bag --mcap
+  rio simulate --out short --config short.toml  e.g. scenario = \"random\", [random_flight] flight_s = 10";
+
+/// Options of `rio run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// A dataset directory, a ROS 1 bag (.bag) or a ROS 2 MCAP file (.mcap). Without it: the
+    /// built-in simulated mission (see --seed).
+    #[arg(value_name = "INPUT")]
+    pub input: Option<PathBuf>,
+
+    /// Estimator settings, a TOML file of rio::RioConfig (every key optional; unknown keys are
+    /// errors). Default: the built-in settings (docs/rio.md).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+
+    /// Output folder (created if missing; files in it are overwritten).
+    #[arg(long, value_name = "DIR", default_value = DEFAULT_OUT)]
+    pub out: PathBuf,
+
+    /// Initial radar-to-IMU extrinsics, a calibration.toml. Default: the recording's
+    /// calibration.toml (in the dataset directory, or beside the .bag/.mcap file).
+    #[arg(long, value_name = "FILE")]
+    pub calibration: Option<PathBuf>,
+
+    /// Variant of the estimator: full, or one of the paper's ablations.
+    #[arg(long, value_enum, default_value_t = AblationArg::Full)]
+    pub ablation: AblationArg,
+
+    /// How the filter starts: `rest` estimates tilt and biases from the rest before take-off
+    /// (position and yaw from the first ground-truth pose if any, else zero); `ground-truth`
+    /// starts at the first ground-truth pose with zero biases.
+    #[arg(long, value_enum, default_value_t = StartArg::Rest)]
+    pub start: StartArg,
+
+    /// Seed of the built-in simulated mission (only without INPUT).
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub seed: u64,
+
+    #[command(flatten)]
+    pub ros: RosArgs,
+}
+
+/// Options for .bag and .mcap inputs (ignored for a dataset directory).
+#[derive(Debug, Args)]
+#[command(next_help_heading = "Recording options (.bag / .mcap)")]
+pub struct RosArgs {
+    /// sensor_msgs/Imu topic. Default: the only topic of that type.
+    #[arg(long, value_name = "TOPIC")]
+    pub imu_topic: Option<String>,
+
+    /// sensor_msgs/PointCloud2 radar topic. Default: the only topic of that type.
+    #[arg(long, value_name = "TOPIC")]
+    pub radar_topic: Option<String>,
+
+    /// geometry_msgs/PoseStamped ground-truth topic. Default: the only topic of that type, if any.
+    #[arg(long, value_name = "TOPIC")]
+    pub ground_truth_topic: Option<String>,
+
+    /// std_msgs/Header topic whose stamps time the scans. Default: the only topic of that type, if any.
+    #[arg(long, value_name = "TOPIC")]
+    pub trigger_topic: Option<String>,
+
+    /// PointCloud2 field holding the Doppler velocity, m/s. Default: tries velocity, doppler, v_doppler.
+    #[arg(long, value_name = "NAME")]
+    pub doppler_field: Option<String>,
+
+    /// Where scan times come from: the header stamp, the record (log) time, or the trigger
+    /// topic; `auto` takes the header unless it is zero, then the trigger topic, else record time.
+    #[arg(long, value_enum, default_value_t = RadarStampArg::Auto)]
+    pub radar_stamp: RadarStampArg,
+}
+
+/// Options of `rio simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    /// Output dataset directory: imu.csv, radar.csv, groundtruth.tum, calibration.toml,
+    /// sim_config.toml, radar_truth.csv (created if missing; files in it are overwritten).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+
+    /// Seed of the world, flight and sensor noise. Default: the config's, else 1.
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+
+    /// Which flight. Default: the config's, else mission.
+    #[arg(long, value_enum, value_name = "NAME")]
+    pub scenario: Option<ScenarioArg>,
+
+    /// Simulator settings, a TOML file of SimConfig (every key optional; docs/simulator.md).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+
+    /// Also write the same data as a ROS 1 bag, DIR/recording.bag.
+    #[arg(long)]
+    pub bag: bool,
+
+    /// Also write the same data as a ROS 2 MCAP file, DIR/recording.mcap.
+    #[arg(long)]
+    pub mcap: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum AblationArg {
+    /// All updates and online calibration.
+    Full,
+    /// Doppler velocity updates only.
+    DopplerOnly,
+    /// No persistent landmarks.
+    NoLandmarks,
+    /// No trail (past-point distance) updates.
+    NoTrails,
+    /// Extrinsics fixed at their initial value.
+    FixedCalibration,
+}
+
+impl From<AblationArg> for rio::Ablation {
+    fn from(a: AblationArg) -> Self {
+        match a {
+            AblationArg::Full => rio::Ablation::Full,
+            AblationArg::DopplerOnly => rio::Ablation::DopplerOnly,
+            AblationArg::NoLandmarks => rio::Ablation::NoLandmarks,
+            AblationArg::NoTrails => rio::Ablation::NoTrails,
+            AblationArg::FixedCalibration => rio::Ablation::FixedCalibration,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum StartArg {
+    /// From the rest period at the start of the recording.
+    Rest,
+    /// From the first ground-truth pose.
+    GroundTruth,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RadarStampArg {
+    Auto,
+    Header,
+    RecordTime,
+    Trigger,
+}
+
+impl From<RadarStampArg> for sensors::io::StampSource {
+    fn from(s: RadarStampArg) -> Self {
+        use sensors::io::StampSource;
+        match s {
+            RadarStampArg::Auto => StampSource::Auto,
+            RadarStampArg::Header => StampSource::Header,
+            RadarStampArg::RecordTime => StampSource::RecordTime,
+            RadarStampArg::Trigger => StampSource::Trigger,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ScenarioArg {
+    /// The built-in closed-loop mission.
+    Mission,
+    /// A random smooth flight from the seed.
+    Random,
+}
+
+impl From<ScenarioArg> for rio_cli::sim::Scenario {
+    fn from(s: ScenarioArg) -> Self {
+        match s {
+            ScenarioArg::Mission => rio_cli::sim::Scenario::Mission,
+            ScenarioArg::Random => rio_cli::sim::Scenario::Random,
+        }
+    }
+}
+
+impl RunArgs {
+    /// `rio run` on the built-in mission with `seed`, writing to `out`, everything else default.
+    pub fn builtin(seed: u64, out: PathBuf) -> Self {
+        RunArgs {
+            input: None,
+            config: None,
+            out,
+            calibration: None,
+            ablation: AblationArg::Full,
+            start: StartArg::Rest,
+            seed,
+            ros: RosArgs {
+                imu_topic: None,
+                radar_topic: None,
+                ground_truth_topic: None,
+                trigger_topic: None,
+                doppler_field: None,
+                radar_stamp: RadarStampArg::Auto,
+            },
+        }
+    }
+}

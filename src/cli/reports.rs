@@ -1,0 +1,22 @@
+//! The reports of a run, written into its output folder after the estimator's files.
+//!
+//! Today this is summary.txt (the printed summary table). The evaluation (src/eval/:
+//! metrics.json, plots, report.html) plugs in here, so that `rio`, `rio run` and a later
+//! `rio eval` write the same reports.
+
+use super::error::{CliError, CliResult};
+use std::path::Path;
+
+pub const SUMMARY_FILE: &str = "summary.txt";
+
+/// What the reports are made from.
+pub struct ReportInputs<'a> {
+    /// The summary table, as printed.
+    pub summary: &'a str,
+}
+
+/// Writes every report that exists into `out_dir` (which must exist).
+pub fn write_reports(out_dir: &Path, inputs: &ReportInputs) -> CliResult<()> {
+    let path = out_dir.join(SUMMARY_FILE);
+    std::fs::write(&path, inputs.summary).map_err(|e| CliError::input(format!("{}: cannot write: {e}", path.display())))
+}

@@ -1,0 +1,220 @@
+//! `rio run` (and `rio` with no arguments): get the records (simulate the built-in flight or
+//! read a recording), run the estimator, print the summary and write the output folder.
+
+use super::args::RunArgs;
+use super::error::{CliError, CliResult};
+use super::output::{create_dir, write_outputs, GroundTruth};
+use super::progress;
+use super::reports::{write_reports, ReportInputs};
+use super::summary::{summary, SummaryInput};
+use rio::RioConfig;
+use rio_cli::run::{run_with_progress, Start};
+use rio_cli::sim::{simulate, SimConfig};
+use sensors::io::{open_recording, read_calibration, RosReadOptions};
+use sensors::{Extrinsics, Record, StampedPose};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// The calibration file looked for in a dataset directory or beside a .bag/.mcap file.
+const RECORDING_CALIBRATION: &str = "calibration.toml";
+/// Written by `rio simulate`; gives the simulated radar's Doppler aliasing limit.
+const SIM_CONFIG: &str = "sim_config.toml";
+const DATASET_GROUND_TRUTH: &str = "groundtruth.tum";
+
+/// The records of a run and what is known about them.
+struct Input {
+    records: Vec<Record>,
+    truth: Vec<StampedPose>,
+    /// Where groundtruth.tum of the output comes from: a file to copy, else `truth`.
+    truth_file: Option<PathBuf>,
+    initial_extrinsics: Extrinsics,
+    true_extrinsics: Option<Extrinsics>,
+    source: String,
+    prepare: (&'static str, f64),
+    read_warnings: Vec<String>,
+    /// The simulated radar's unambiguous Doppler velocity, m/s, where the data is simulated.
+    sim_unambiguous_velocity: Option<f64>,
+}
+
+/// Runs `rio run` with `args`.
+pub fn run_command(args: &RunArgs) -> CliResult<()> {
+    let mut config = match &args.config {
+        Some(path) => load_config(path)?,
+        None => RioConfig::default(),
+    };
+    config = config.ablation(args.ablation.into());
+    let input = match &args.input {
+        None => simulated(args)?,
+        Some(path) => recording(path, args)?,
+    };
+    // The simulated radar aliases Dopplers like a configured AWR1843; unless the
+    // configuration says otherwise, the estimator is told its limit.
+    if config.doppler_unwrap.unambiguous_velocity.is_none() {
+        config.doppler_unwrap.unambiguous_velocity = input.sim_unambiguous_velocity;
+    }
+    let where_ = args.input.as_ref().map_or_else(|| "the simulated flight".to_string(), |p| p.display().to_string());
+    let imu_samples = input.records.iter().filter(|r| matches!(r, Record::Imu(_))).count();
+    let scans = input.records.iter().filter(|r| matches!(r, Record::Radar(_))).count();
+    if imu_samples == 0 {
+        return Err(CliError::input(format!("{where_}: the recording has no IMU samples")));
+    }
+    let start = match args.start {
+        super::args::StartArg::Rest => Start::Rest { reference: input.truth.first().copied() },
+        super::args::StartArg::GroundTruth => match input.truth.first() {
+            Some(p) => Start::Pose(*p),
+            None => {
+                return Err(CliError::input(format!(
+                    "{where_}: --start ground-truth needs ground truth, and the recording has none"
+                )))
+            }
+        },
+    };
+    create_dir(&args.out)?;
+
+    let bar = progress::bar("running ", input.records.len() as u64);
+    let result = run_with_progress(&input.records, &config, &input.initial_extrinsics, start, &mut |done| {
+        bar.set_position(done as u64)
+    });
+    bar.finish_and_clear();
+    let out = result.map_err(|e| match &e {
+        eskf::FilterError::Model { model, .. } if model == "initialisation" || model == "run" => {
+            CliError::input(format!("{where_}: cannot start the filter: {e} (try --start ground-truth)"))
+        }
+        _ => CliError::internal(format!("estimator: {e}")),
+    })?;
+
+    let duration_s = match (input.records.first(), input.records.last()) {
+        (Some(a), Some(b)) => b.time().seconds_since(a.time()),
+        _ => 0.0,
+    };
+    let text = summary(&SummaryInput {
+        source: input.source,
+        duration_s,
+        scans,
+        imu_samples,
+        truth: &input.truth,
+        true_extrinsics: input.true_extrinsics,
+        initial_extrinsics: input.initial_extrinsics,
+        prepare: input.prepare,
+        read_warnings: input.read_warnings,
+        out: &out,
+    });
+    let ground_truth = match input.truth_file {
+        Some(f) => Some(GroundTruth::File(f)),
+        None => Some(GroundTruth::Poses(&input.truth)),
+    };
+    write_outputs(&args.out, &out, ground_truth)?;
+    write_reports(&args.out, &ReportInputs { summary: &text })?;
+    super::print_stdout(&format!("{text}\noutput: {}\n", args.out.display()));
+    Ok(())
+}
+
+fn load_config(path: &Path) -> CliResult<RioConfig> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| CliError::input(format!("{}: cannot read the estimator config: {e}", path.display())))?;
+    RioConfig::from_toml(&text).map_err(|e| CliError::input(format!("{}: {e}", path.display())))
+}
+
+fn load_calibration(args: &RunArgs) -> CliResult<Option<Extrinsics>> {
+    Ok(match &args.calibration {
+        Some(p) => Some(read_calibration(p)?),
+        None => None,
+    })
+}
+
+/// The built-in simulated mission.
+fn simulated(args: &RunArgs) -> CliResult<Input> {
+    let sim_config = SimConfig { seed: args.seed, ..SimConfig::default() };
+    let began = Instant::now();
+    let sim = simulate(&sim_config).map_err(CliError::internal)?;
+    let prepare_s = began.elapsed().as_secs_f64();
+    let initial_extrinsics = load_calibration(args)?.unwrap_or(sim.extrinsics);
+    Ok(Input {
+        records: sim.records(),
+        truth: sim.ground_truth.clone(),
+        truth_file: None,
+        initial_extrinsics,
+        true_extrinsics: Some(sim.extrinsics),
+        source: format!("simulated mission (seed {})", sim_config.seed),
+        prepare: ("simulation", prepare_s),
+        read_warnings: Vec::new(),
+        sim_unambiguous_velocity: Some(sim_config.radar.max_unambiguous_velocity_m_s),
+    })
+}
+
+/// A dataset directory, .bag or .mcap.
+fn recording(path: &Path, args: &RunArgs) -> CliResult<Input> {
+    if !path.exists() {
+        return Err(CliError::input(format!("{}: no such file or directory", path.display())));
+    }
+    // The folder holding the recording's side files (calibration.toml, sim_config.toml).
+    let folder = if path.is_dir() { path.to_path_buf() } else { path.parent().unwrap_or(Path::new(".")).to_path_buf() };
+    let ros = &args.ros;
+    let mut opts = RosReadOptions {
+        imu_topic: ros.imu_topic.clone(),
+        radar_topic: ros.radar_topic.clone(),
+        ground_truth: true,
+        ground_truth_topic: ros.ground_truth_topic.clone(),
+        trigger_topic: ros.trigger_topic.clone(),
+        radar_stamp: ros.radar_stamp.into(),
+        ..RosReadOptions::default()
+    };
+    opts.fields.doppler = ros.doppler_field.clone();
+    let beside = folder.join(RECORDING_CALIBRATION);
+    if !path.is_dir() && beside.is_file() {
+        opts.calibration = Some(beside.clone());
+    }
+
+    let began = Instant::now();
+    let mut reader = open_recording(path, &opts)?;
+    let counter = progress::counter("reading ");
+    let mut records = Vec::new();
+    for r in reader.by_ref() {
+        match r {
+            Ok(r) => records.push(r),
+            Err(e) => {
+                counter.finish_and_clear();
+                return Err(e.into());
+            }
+        }
+        if records.len() % 4096 == 0 {
+            counter.set_position(records.len() as u64);
+        }
+    }
+    counter.finish_and_clear();
+    let prepare_s = began.elapsed().as_secs_f64();
+
+    let initial_extrinsics = match load_calibration(args)? {
+        Some(e) => e,
+        None => reader.extrinsics().ok_or_else(|| {
+            CliError::input(format!(
+                "{}: no initial calibration: the recording has no {} (looked for {}); pass --calibration FILE",
+                path.display(),
+                RECORDING_CALIBRATION,
+                beside.display()
+            ))
+        })?,
+    };
+    let truth: Vec<StampedPose> =
+        records.iter().filter_map(|r| if let Record::GroundTruth(p) = r { Some(*p) } else { None }).collect();
+    let gt_file = folder.join(DATASET_GROUND_TRUTH);
+    let truth_file = (path.is_dir() && !truth.is_empty() && gt_file.is_file()).then_some(gt_file);
+    let sim_config = folder.join(SIM_CONFIG);
+    let sim_unambiguous_velocity = if sim_config.is_file() {
+        let c = SimConfig::from_toml_file(&sim_config)?;
+        Some(c.radar.max_unambiguous_velocity_m_s)
+    } else {
+        None
+    };
+    Ok(Input {
+        records,
+        truth,
+        truth_file,
+        initial_extrinsics,
+        true_extrinsics: None,
+        source: path.display().to_string(),
+        prepare: ("reading", prepare_s),
+        read_warnings: reader.report().warnings.iter().map(|w| format!("{w:?}")).collect(),
+        sim_unambiguous_velocity,
+    })
+}

@@ -1,0 +1,121 @@
+//! The summary table printed at the end of a run (and saved as summary.txt).
+
+use rio_cli::run::{position_errors, RunOutput};
+use sensors::{Extrinsics, StampedPose};
+use std::fmt::Write;
+
+/// What the summary is about, besides the run itself.
+pub struct SummaryInput<'a> {
+    /// First words of the header line, e.g. "simulated mission (seed 1)" or "flight.bag".
+    pub source: String,
+    pub duration_s: f64,
+    pub scans: usize,
+    pub imu_samples: usize,
+    /// Ground truth, empty if the recording has none.
+    pub truth: &'a [StampedPose],
+    /// The true extrinsics, where known (simulations).
+    pub true_extrinsics: Option<Extrinsics>,
+    /// The extrinsics the run started from.
+    pub initial_extrinsics: Extrinsics,
+    /// How the records were obtained ("simulation" or "reading") and how long it took, s.
+    pub prepare: (&'static str, f64),
+    /// Warnings of the reader (Debug form), if any.
+    pub read_warnings: Vec<String>,
+    pub out: &'a RunOutput,
+}
+
+/// The summary as text (ending in a newline).
+pub fn summary(s: &SummaryInput) -> String {
+    let mut t = String::new();
+    // Writing to a String cannot fail.
+    let _ = write_summary(&mut t, s);
+    t
+}
+
+fn write_summary(t: &mut String, s: &SummaryInput) -> std::fmt::Result {
+    let out = s.out;
+    let have_truth = !s.truth.is_empty();
+    let distance: f64 = if have_truth {
+        s.truth.windows(2).map(|w| (w[1].position - w[0].position).norm()).sum()
+    } else {
+        out.estimates.windows(2).map(|w| (w[1].state.p - w[0].state.p).norm()).sum()
+    };
+    writeln!(
+        t,
+        "rio: {}, {:.1} s, {:.2} m flown{}, {} scans, {} IMU samples",
+        s.source,
+        s.duration_s,
+        distance,
+        if have_truth { "" } else { " (estimated)" },
+        s.scans,
+        s.imu_samples
+    )?;
+    writeln!(t)?;
+    writeln!(t, "  accuracy")?;
+    let errors = position_errors(&out.estimates, s.truth);
+    if errors.is_empty() {
+        writeln!(t, "    no ground truth: accuracy not measured")?;
+    } else {
+        let n = errors.len() as f64;
+        let mae = errors.iter().fold(nalgebra::Vector3::zeros(), |acc, (_, e)| acc + e.abs()) / n;
+        let rmse = (errors.iter().map(|(_, e)| e.norm_squared()).sum::<f64>() / n).sqrt();
+        let final_error = errors.last().map(|(_, e)| e.norm()).unwrap_or(f64::NAN);
+        writeln!(
+            t,
+            "    final drift            {:>8.3} m   {:>6.2} % of distance",
+            final_error,
+            100.0 * final_error / distance
+        )?;
+        writeln!(
+            t,
+            "    norm of MAE (eq. 8)    {:>8.3} m   (x {:.3}, y {:.3}, z {:.3})",
+            mae.norm(),
+            mae.x,
+            mae.y,
+            mae.z
+        )?;
+        writeln!(t, "    ATE RMSE (no align)    {:>8.3} m", rmse)?;
+    }
+    let (label, reference) = match s.true_extrinsics {
+        Some(truth) => ("extrinsics error      ", truth),
+        None => ("extrinsics change     ", s.initial_extrinsics),
+    };
+    let ext_m = (out.final_extrinsics.translation - reference.translation).norm();
+    let ext_deg = out.final_extrinsics.rotation.angle_to(&reference.rotation).to_degrees();
+    writeln!(t, "    {label} {:>8.3} m   {:>6.2} deg", ext_m, ext_deg)?;
+
+    let total = |f: fn(&rio::ScanReport) -> usize| out.scans.iter().map(f).sum::<usize>();
+    writeln!(t, "  updates accepted (rejected)")?;
+    writeln!(t, "    Doppler points         {:>8} ({})", total(|s| s.doppler.accepted), total(|s| s.doppler.rejected))?;
+    writeln!(t, "    trail detections       {:>8} ({})", total(|s| s.trail.accepted), total(|s| s.trail.rejected))?;
+    writeln!(
+        t,
+        "    landmark ranges        {:>8} ({})",
+        total(|s| s.landmark.accepted),
+        total(|s| s.landmark.rejected)
+    )?;
+    writeln!(t, "    landmarks promoted     {:>8}", total(|s| s.promoted))?;
+
+    let mut scan_ms: Vec<f64> = out.scans.iter().map(|s| s.processing_s * 1e3).collect();
+    scan_ms.sort_by(f64::total_cmp);
+    let median_scan_ms = scan_ms.get(scan_ms.len() / 2).copied().unwrap_or(0.0);
+    let scan_total: f64 = scan_ms.iter().sum::<f64>() / 1e3;
+    let imu_us = (out.wall_s - scan_total).max(0.0) / out.imu_steps.max(1) as f64 * 1e6;
+    writeln!(t, "  timing (this machine)")?;
+    writeln!(t, "    {:<22} {:>8.2} s", s.prepare.0, s.prepare.1)?;
+    writeln!(
+        t,
+        "    estimator              {:>8.2} s   real-time factor {:.0}x",
+        out.wall_s,
+        s.duration_s / out.wall_s.max(1e-9)
+    )?;
+    writeln!(t, "    per radar scan         {:>8.3} ms median", median_scan_ms)?;
+    writeln!(t, "    per IMU step           {:>8.2} us mean", imu_us)?;
+    if !s.read_warnings.is_empty() {
+        writeln!(t, "  {} reader warnings, first: {}", s.read_warnings.len(), s.read_warnings[0])?;
+    }
+    if !out.warnings.is_empty() {
+        writeln!(t, "  {} warnings, first: {}", out.warnings.len(), out.warnings[0])?;
+    }
+    Ok(())
+}

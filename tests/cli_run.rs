@@ -1,0 +1,84 @@
+//! The `rio` binary end to end: simulate a short flight, run it from the dataset
+//! directory, a ROS 1 bag and an MCAP file, and check the output folder.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const RIO: &str = env!("CARGO_BIN_EXE_rio");
+
+/// A short random flight (about 26 s of data with the rest and hover) to keep the test quick.
+const SHORT_FLIGHT: &str = "scenario = \"random\"\n[random_flight]\nflight_s = 8\n";
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rio-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn rio(args: &[&str], cwd: &Path) -> Output {
+    Command::new(RIO).args(args).current_dir(cwd).output().expect("the rio binary runs")
+}
+
+fn assert_success(o: &Output) {
+    assert!(
+        o.status.success(),
+        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+fn check_output_folder(out: &Path) {
+    for f in ["trajectory.tum", "states.csv", "calibration.toml", "summary.txt", "groundtruth.tum"] {
+        assert!(out.join(f).is_file(), "{} missing", out.join(f).display());
+    }
+    let trajectory = sensors::io::read_tum(out.join("trajectory.tum")).unwrap();
+    assert!(trajectory.len() > 1000, "{} poses", trajectory.len());
+    let states = sensors::io::read_states_csv(out.join("states.csv")).unwrap();
+    assert_eq!(states.rows.len(), trajectory.len());
+    assert_eq!(states.covariance_names.len(), 15);
+    assert!(states.rows.iter().all(|r| r.extrinsics.is_some()));
+    sensors::io::read_calibration(out.join("calibration.toml")).unwrap();
+    let truth = sensors::io::read_tum(out.join("groundtruth.tum")).unwrap();
+    assert!(!truth.is_empty());
+    let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
+    assert!(summary.contains("ATE RMSE"), "{summary}");
+}
+
+#[test]
+fn simulate_then_run_dataset_bag_and_mcap() {
+    let dir = temp_dir("run");
+    std::fs::write(dir.join("short.toml"), SHORT_FLIGHT).unwrap();
+    let o = rio(&["simulate", "--out", "sim", "--config", "short.toml", "--bag", "--mcap"], &dir);
+    assert_success(&o);
+    for f in ["imu.csv", "radar.csv", "groundtruth.tum", "calibration.toml", "recording.bag", "recording.mcap"] {
+        assert!(dir.join("sim").join(f).is_file(), "{f} missing");
+    }
+
+    let o = rio(&["run", "sim", "--out", "out_dir"], &dir);
+    assert_success(&o);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("output: out_dir"), "{stdout}");
+    check_output_folder(&dir.join("out_dir"));
+
+    for (input, out) in [("sim/recording.bag", "out_bag"), ("sim/recording.mcap", "out_mcap")] {
+        let o = rio(&["run", input, "--out", out, "--ablation", "doppler-only"], &dir);
+        assert_success(&o);
+        check_output_folder(&dir.join(out));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn run_starts_from_ground_truth_with_a_given_calibration() {
+    let dir = temp_dir("start");
+    std::fs::write(dir.join("short.toml"), SHORT_FLIGHT).unwrap();
+    assert_success(&rio(&["simulate", "--out", "sim", "--config", "short.toml", "--seed", "3"], &dir));
+    let o =
+        rio(&["run", "sim", "--out", "o", "--start", "ground-truth", "--calibration", "sim/calibration.toml"], &dir);
+    assert_success(&o);
+    check_output_folder(&dir.join("o"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
