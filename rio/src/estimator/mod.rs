@@ -17,7 +17,7 @@
 mod report;
 mod scan;
 
-pub use report::{ScanReport, UpdateCounts};
+pub use report::{ScanReport, StageTimes, UpdateCounts};
 
 use crate::config::RioConfig;
 use crate::models::{Calibration, RadarExtrinsics};

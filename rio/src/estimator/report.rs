@@ -12,6 +12,21 @@ pub struct UpdateCounts {
     pub rejected: usize,
 }
 
+/// Wall time of the stages of one scan, seconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct StageTimes {
+    /// Preprocessing and cloning.
+    pub preprocess: f64,
+    /// Unwrapping, RANSAC and the Doppler update.
+    pub doppler: f64,
+    /// Landmark prediction, association and update.
+    pub landmarks: f64,
+    /// Trail prediction, association, update and bookkeeping.
+    pub trails: f64,
+    /// Promotion, retirement and the health check.
+    pub bookkeeping: f64,
+}
+
 /// The record of one radar scan.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct ScanReport {
@@ -35,6 +50,8 @@ pub struct ScanReport {
     pub clones: usize,
     /// Wall time spent on the scan, seconds.
     pub processing_s: f64,
+    /// The same, per stage.
+    pub stages: StageTimes,
     /// Things the estimator had to skip or repair, in words.
     pub warnings: Vec<String>,
 }

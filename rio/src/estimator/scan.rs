@@ -32,6 +32,13 @@ impl RioEstimator {
             report.warnings.push(format!("{} non-finite points dropped", filtered.counts.non_finite));
         }
         let clone_seq = self.clones.push(&mut self.filter, scan.t)?.seq;
+        let mut lap = Instant::now();
+        let mut stage = |slot: &mut f64| {
+            *slot = lap.elapsed().as_secs_f64();
+            lap = Instant::now();
+        };
+        let mut stages =
+            crate::estimator::StageTimes { preprocess: started.elapsed().as_secs_f64(), ..Default::default() };
 
         // Doppler: unwrap against the predicted radar velocity, RANSAC, update.
         let v_r = self.predicted_radar_velocity()?;
@@ -63,6 +70,8 @@ impl RioEstimator {
             model.point_noise = Some(cfg.radar.point_noise());
             report.doppler = counts(&self.filter.update(&model)?);
         }
+
+        stage(&mut stages.doppler);
 
         // Detections for matching: the static points when RANSAC found them, else all.
         let detections: Vec<RadarPoint> = static_points.unwrap_or(points);
@@ -108,6 +117,8 @@ impl RioEstimator {
             }
         }
 
+        stage(&mut stages.landmarks);
+
         // Trails: predict each trail's newest point through its clone (eq. 5), associate
         // the remaining detections, update with the ranges, then grow, end and start trails.
         let free: Vec<usize> = (0..detections.len()).filter(|&i| !taken[i]).collect();
@@ -146,6 +157,8 @@ impl RioEstimator {
         let unmatched = free.iter().zip(&matched_detection).filter(|(_, m)| !**m).map(|(&i, _)| detections[i].position);
         self.trails.advance(&matches, unmatched, clone_seq, oldest_live);
 
+        stage(&mut stages.trails);
+
         if cfg.updates.landmarks {
             report.promoted = self.promote_trails(cfg.trails.promote_after, &noise)?;
         }
@@ -156,6 +169,8 @@ impl RioEstimator {
         report.landmarks = self.landmarks.len();
         report.clones = self.clones.len();
         self.check_health(&mut report)?;
+        stage(&mut stages.bookkeeping);
+        report.stages = stages;
         report.processing_s = started.elapsed().as_secs_f64();
         Ok(report)
     }

@@ -43,14 +43,15 @@ pub fn associate(
     if predictions.is_empty() || detections.is_empty() {
         return Vec::new();
     }
-    // Cheap Euclidean pre-gate: farther than 6 summed standard deviations never passes.
-    let spread = |u: &UncertainPoint| u.covariance.trace().max(0.0).sqrt();
+    // Exact Euclidean pre-gate: Δᵀ C⁻¹ Δ ≥ |Δ|² / λ_max(C) ≥ |Δ|² / tr(C), so a pair with
+    // |Δ|² > (gate + margin) tr(C) can neither pass the gate nor rival a pair that does.
+    let bound = gate + ambiguity_margin.max(0.0);
     let costs: Vec<f64> = predictions
         .iter()
         .flat_map(|p| {
             detections.iter().map(move |d| {
-                let reach = 6.0 * (spread(p) + spread(d)) + 1e-9;
-                if (p.point - d.point).norm() > reach {
+                let trace = p.covariance.trace() + d.covariance.trace();
+                if (p.point - d.point).norm_squared() > bound * trace {
                     f64::INFINITY
                 } else {
                     mahalanobis2(p, d)
@@ -60,7 +61,7 @@ pub fn associate(
         .collect();
     let cols = detections.len();
     let rows = predictions.len();
-    let pairs = hungarian::assign_with(rows, cols, gate, |r, c| costs[r * cols + c]).pairs;
+    let pairs = assign_by_components(rows, cols, gate, &costs);
     pairs
         .into_iter()
         .filter(|&(r, c)| {
@@ -70,6 +71,53 @@ pub fn associate(
             !(rival_detection || rival_prediction)
         })
         .collect()
+}
+
+/// The Hungarian assignment, solved separately on each connected component of the
+/// graph of allowed pairs: gated radar associations split into many small clusters,
+/// and the O(n³) solver on each is far cheaper than on the whole matrix. The result is
+/// the same, since no allowed pair links two components.
+fn assign_by_components(rows: usize, cols: usize, gate: f64, costs: &[f64]) -> Vec<(usize, usize)> {
+    let allowed = |r: usize, c: usize| costs[r * cols + c] <= gate;
+    // Union-find over rows 0..rows and columns rows..rows+cols.
+    let mut parent: Vec<usize> = (0..rows + cols).collect();
+    fn find(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    for r in 0..rows {
+        for c in 0..cols {
+            if allowed(r, c) {
+                let (a, b) = (find(&mut parent, r), find(&mut parent, rows + c));
+                parent[a] = b;
+            }
+        }
+    }
+    let mut components: std::collections::BTreeMap<usize, (Vec<usize>, Vec<usize>)> = Default::default();
+    for r in 0..rows {
+        if (0..cols).any(|c| allowed(r, c)) {
+            let root = find(&mut parent, r);
+            components.entry(root).or_default().0.push(r);
+        }
+    }
+    for c in 0..cols {
+        let root = find(&mut parent, rows + c);
+        if let Some(comp) = components.get_mut(&root) {
+            comp.1.push(c);
+        }
+    }
+    let mut pairs = Vec::new();
+    for (comp_rows, comp_cols) in components.values() {
+        let sub = hungarian::assign_with(comp_rows.len(), comp_cols.len(), gate, |i, j| {
+            costs[comp_rows[i] * cols + comp_cols[j]]
+        });
+        pairs.extend(sub.pairs.into_iter().map(|(i, j)| (comp_rows[i], comp_cols[j])));
+    }
+    pairs.sort_unstable();
+    pairs
 }
 
 #[cfg(test)]
@@ -87,6 +135,26 @@ mod tests {
         let mut pairs = associate(&preds, &dets, eskf::chi2::quantile(0.99, 3), 0.0);
         pairs.sort();
         assert_eq!(pairs, vec![(0, 1), (1, 0)]);
+    }
+
+    /// Solving per component gives the same pairs as one Hungarian on the whole matrix.
+    #[test]
+    fn components_agree_with_the_whole_assignment() {
+        let mut state = 7u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 33) as f64 / (1u64 << 31) as f64
+        };
+        for _ in 0..200 {
+            let (rows, cols) = (1 + (next() * 12.0) as usize, 1 + (next() * 12.0) as usize);
+            let costs: Vec<f64> =
+                (0..rows * cols).map(|_| if next() < 0.25 { next() * 10.0 } else { f64::INFINITY }).collect();
+            let whole = hungarian::assign_with(rows, cols, 8.0, |r, c| costs[r * cols + c]);
+            let split = assign_by_components(rows, cols, 8.0, &costs);
+            let total = |p: &[(usize, usize)]| p.iter().map(|&(r, c)| costs[r * cols + c]).sum::<f64>();
+            assert_eq!(split.len(), whole.pairs.len());
+            assert!((total(&split) - whole.total_cost).abs() < 1e-9);
+        }
     }
 
     #[test]
