@@ -31,7 +31,7 @@ fn assert_success(o: &Output) {
 }
 
 fn check_output_folder(out: &Path) {
-    for f in ["trajectory.tum", "states.csv", "calibration.toml", "summary.txt", "groundtruth.tum"] {
+    for f in ["trajectory.tum", "states.csv", "calibration.toml", "summary.txt", "groundtruth.tum", "metrics.json"] {
         assert!(out.join(f).is_file(), "{} missing", out.join(f).display());
     }
     let trajectory = sensors::io::read_tum(out.join("trajectory.tum")).unwrap();
@@ -41,6 +41,12 @@ fn check_output_folder(out: &Path) {
     assert_eq!(states.covariance_names.len(), 15);
     assert!(states.rows.iter().all(|r| r.extrinsics.is_some()));
     sensors::io::read_calibration(out.join("calibration.toml")).unwrap();
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let drift = metrics["final_drift_percent"].as_f64().unwrap();
+    assert!(
+        drift.is_finite() && metrics["ate_rmse_se3_m"].as_f64().unwrap() <= metrics["ate_rmse_m"].as_f64().unwrap()
+    );
     let truth = sensors::io::read_tum(out.join("groundtruth.tum")).unwrap();
     assert!(!truth.is_empty());
     let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();

@@ -45,8 +45,32 @@ pub enum Command {
     /// Simulate a flight and write it as a dataset directory (optionally also a ROS 1 bag and an MCAP).
     #[command(after_help = SIMULATE_EXAMPLES)]
     Simulate(SimulateArgs),
-    // `rio eval` (metrics, plots and report.html from src/eval/) is wired here as
-    // `Eval(EvalArgs)`, dispatched in cli::dispatch.
+    /// Compare an estimated trajectory with ground truth (both TUM files): APE without and
+    /// with SE(3)/4-DoF alignment, MAE, final drift, RPE (docs/evaluation.md).
+    #[command(after_help = EVAL_EXAMPLES)]
+    Eval(EvalArgs),
+}
+
+const EVAL_EXAMPLES: &str = "\
+Examples:
+  rio eval rio-output/trajectory.tum rio-output/groundtruth.tum
+  rio eval est.tum gt.tum --json | jq .ate_rmse_se3_m";
+
+/// Options of `rio eval`.
+#[derive(Debug, Args)]
+pub struct EvalArgs {
+    /// The estimated trajectory (TUM: t x y z qx qy qz qw).
+    #[arg(value_name = "EST")]
+    pub estimate: PathBuf,
+    /// The ground truth (TUM).
+    #[arg(value_name = "GT")]
+    pub ground_truth: PathBuf,
+    /// Print one JSON object with the metrics.json keys instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Largest time difference of an associated pose pair, seconds (like evo's --t_max_diff).
+    #[arg(long, default_value_t = 0.01, value_name = "S")]
+    pub max_time_diff: f64,
 }
 
 const RUN_EXAMPLES: &str = "\

@@ -3,6 +3,7 @@
 
 pub mod args;
 pub mod error;
+pub mod eval;
 pub mod output;
 pub mod progress;
 pub mod reports;
@@ -20,7 +21,7 @@ pub fn dispatch(cli: Cli) -> CliResult<()> {
         None => run::run_command(&RunArgs::builtin(cli.seed, cli.out)),
         Some(Command::Run(a)) => run::run_command(&a),
         Some(Command::Simulate(a)) => simulate::simulate_command(&a),
-        // `rio eval` (src/eval/) is dispatched here once args::Command has its variant.
+        Some(Command::Eval(a)) => eval::eval_command(&a),
     }
 }
 

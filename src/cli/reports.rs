@@ -13,10 +13,22 @@ pub const SUMMARY_FILE: &str = "summary.txt";
 pub struct ReportInputs<'a> {
     /// The summary table, as printed.
     pub summary: &'a str,
+    /// The metrics, when there is ground truth.
+    pub metrics: Option<&'a rio_cli::eval::Metrics>,
 }
 
 /// Writes every report that exists into `out_dir` (which must exist).
 pub fn write_reports(out_dir: &Path, inputs: &ReportInputs) -> CliResult<()> {
     let path = out_dir.join(SUMMARY_FILE);
-    std::fs::write(&path, inputs.summary).map_err(|e| CliError::input(format!("{}: cannot write: {e}", path.display())))
+    std::fs::write(&path, inputs.summary)
+        .map_err(|e| CliError::input(format!("{}: cannot write: {e}", path.display())))?;
+    if let Some(m) = inputs.metrics {
+        let path = out_dir.join(METRICS_FILE);
+        std::fs::write(&path, super::eval::to_json(m)?)
+            .map_err(|e| CliError::input(format!("{}: cannot write: {e}", path.display())))?;
+    }
+    Ok(())
 }
+
+/// The metrics against ground truth (docs/evaluation.md).
+pub const METRICS_FILE: &str = "metrics.json";

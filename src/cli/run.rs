@@ -104,7 +104,12 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
         None => Some(GroundTruth::Poses(&input.truth)),
     };
     write_outputs(&args.out, &out, ground_truth)?;
-    write_reports(&args.out, &ReportInputs { summary: &text })?;
+    let metrics = if input.truth.len() >= 3 {
+        Some(super::eval::run_metrics(&out, &input.truth, input.true_extrinsics, duration_s)?)
+    } else {
+        None
+    };
+    write_reports(&args.out, &ReportInputs { summary: &text, metrics: metrics.as_ref() })?;
     super::print_stdout(&format!("{text}\noutput: {}\n", args.out.display()));
     Ok(())
 }

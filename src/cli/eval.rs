@@ -1,0 +1,55 @@
+//! `rio eval EST GT`: the metrics of an estimated trajectory against ground truth
+//! (both TUM files), and metrics.json for `rio run`.
+
+use super::args::EvalArgs;
+use super::error::{CliError, CliResult};
+use rio_cli::eval::{evaluate, evaluate_with_covariances, format_table, from_estimates, EvalOptions, Metrics, Timing};
+use rio_cli::run::RunOutput;
+use sensors::{Extrinsics, StampedPose};
+
+/// `rio eval`: prints the table, or with `--json` one JSON object with the metrics.json keys.
+pub fn eval_command(args: &EvalArgs) -> CliResult<()> {
+    let read = |p: &std::path::Path| sensors::io::read_tum(p).map_err(|e| CliError::input(e.to_string()));
+    let (estimate, truth) = (read(&args.estimate)?, read(&args.ground_truth)?);
+    let options = EvalOptions { max_time_diff_s: args.max_time_diff, ..EvalOptions::default() };
+    let metrics = evaluate(&estimate, &truth, &options)
+        .map_err(|e| CliError::input(format!("{} vs {}: {e}", args.estimate.display(), args.ground_truth.display())))?;
+    if args.json {
+        super::print_stdout(&format!("{}\n", to_json(&metrics)?));
+    } else {
+        super::print_stdout(&format_table(&metrics));
+    }
+    Ok(())
+}
+
+/// The metrics of a run against ground truth, with NEES from the run's covariances,
+/// the calibration error when the true extrinsics are known, and the run's timing.
+pub fn run_metrics(
+    out: &RunOutput,
+    truth: &[StampedPose],
+    true_extrinsics: Option<Extrinsics>,
+    duration_s: f64,
+) -> CliResult<Metrics> {
+    let (poses, covariances) = from_estimates(&out.estimates);
+    let mut scan_ms: Vec<f64> = out.scans.iter().map(|s| s.processing_s * 1e3).collect();
+    scan_ms.sort_by(f64::total_cmp);
+    let scan_total_s: f64 = scan_ms.iter().sum::<f64>() / 1e3;
+    let timing = Timing {
+        // The run's wall time outside scan processing, per IMU step (a mean: single IMU
+        // steps are too short to time one by one without disturbing them).
+        imu_step_us_median: Some((out.wall_s - scan_total_s).max(0.0) / out.imu_steps.max(1) as f64 * 1e6),
+        radar_scan_ms_median: scan_ms.get(scan_ms.len() / 2).copied(),
+        realtime_factor: Some(duration_s / out.wall_s.max(1e-9)),
+    };
+    let options = EvalOptions {
+        calibration: true_extrinsics.map(|t| (out.final_extrinsics, t)),
+        timing,
+        ..EvalOptions::default()
+    };
+    evaluate_with_covariances(&poses, truth, &covariances, &options)
+        .map_err(|e| CliError::input(format!("evaluation: {e}")))
+}
+
+pub fn to_json(metrics: &Metrics) -> CliResult<String> {
+    serde_json::to_string_pretty(metrics).map_err(|e| CliError::internal(format!("metrics to JSON: {e}")))
+}
