@@ -1,5 +1,6 @@
 //! The `rio` command's library: the radar-inertial simulator and running the estimator.
 
 pub mod eval;
+pub mod montecarlo;
 pub mod run;
 pub mod sim;

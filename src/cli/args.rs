@@ -49,6 +49,47 @@ pub enum Command {
     /// with SE(3)/4-DoF alignment, MAE, final drift, RPE (docs/evaluation.md).
     #[command(after_help = EVAL_EXAMPLES)]
     Eval(EvalArgs),
+    /// Many seeded simulated runs in parallel: mean and spread of the metrics, the NEES
+    /// consistency test over the runs, optionally the ablations side by side (docs/montecarlo.md).
+    #[command(after_help = MONTECARLO_EXAMPLES)]
+    Montecarlo(MontecarloArgs),
+}
+
+/// Where `rio montecarlo` writes by default.
+pub const DEFAULT_MONTECARLO_OUT: &str = "rio-montecarlo";
+
+const MONTECARLO_EXAMPLES: &str = "\
+Examples:
+  rio montecarlo                                20 runs of the mission, seeds 1..=20
+  rio montecarlo --runs 50 --ablations --jobs 2
+  rio montecarlo --runs 3 --config short.toml   e.g. scenario = \"random\", [random_flight] flight_s = 10";
+
+/// Options of `rio montecarlo`.
+#[derive(Debug, Args)]
+pub struct MontecarloArgs {
+    /// Number of simulated runs (seeds SEED-START, SEED-START + 1, ...).
+    #[arg(long, value_name = "N", default_value_t = 20, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    pub runs: u64,
+    /// Seed of the first run.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed_start: u64,
+    /// Which flight. Default: the config's, else mission.
+    #[arg(long, value_enum, value_name = "NAME")]
+    pub scenario: Option<ScenarioArg>,
+    /// Also run the ablations doppler-only, no-landmarks and fixed-calibration on every seed
+    /// and compare them with the full estimator.
+    #[arg(long)]
+    pub ablations: bool,
+    /// Simulator settings, a TOML file of SimConfig (as `rio simulate --config`; its seed is
+    /// replaced by each run's).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Output folder for montecarlo.json and montecarlo_nees.csv.
+    #[arg(long, value_name = "DIR", default_value = DEFAULT_MONTECARLO_OUT)]
+    pub out: PathBuf,
+    /// Parallel runs. Default: one per core.
+    #[arg(long, value_name = "J", value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub jobs: Option<u64>,
 }
 
 const EVAL_EXAMPLES: &str = "\

@@ -4,6 +4,7 @@
 pub mod args;
 pub mod error;
 pub mod eval;
+pub mod montecarlo;
 pub mod output;
 pub mod progress;
 pub mod reports;
@@ -22,6 +23,7 @@ pub fn dispatch(cli: Cli) -> CliResult<()> {
         Some(Command::Run(a)) => run::run_command(&a),
         Some(Command::Simulate(a)) => simulate::simulate_command(&a),
         Some(Command::Eval(a)) => eval::eval_command(&a),
+        Some(Command::Montecarlo(a)) => montecarlo::montecarlo_command(&a),
     }
 }
 
