@@ -2,5 +2,6 @@
 
 pub mod eval;
 pub mod montecarlo;
+pub mod report;
 pub mod run;
 pub mod sim;

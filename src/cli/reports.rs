@@ -1,8 +1,7 @@
 //! The reports of a run, written into its output folder after the estimator's files.
 //!
-//! Today this is summary.txt (the printed summary table). The evaluation (src/eval/:
-//! metrics.json, plots, report.html) plugs in here, so that `rio`, `rio run` and a later
-//! `rio eval` write the same reports.
+//! summary.txt (the printed summary table), metrics.json (src/eval/) when there is ground
+//! truth, and the plots (*.svg) with report.html (src/report/).
 
 use super::error::{CliError, CliResult};
 use std::path::Path;
@@ -15,6 +14,9 @@ pub struct ReportInputs<'a> {
     pub summary: &'a str,
     /// The metrics, when there is ground truth.
     pub metrics: Option<&'a rio_cli::eval::Metrics>,
+    /// The run, its ground truth (empty when none) and the true extrinsics, for the plots
+    /// and report.html (src/report/).
+    pub plots: Option<rio_cli::report::PlotInputs<'a>>,
 }
 
 /// Writes every report that exists into `out_dir` (which must exist).
@@ -26,6 +28,10 @@ pub fn write_reports(out_dir: &Path, inputs: &ReportInputs) -> CliResult<()> {
         let path = out_dir.join(METRICS_FILE);
         std::fs::write(&path, super::eval::to_json(m)?)
             .map_err(|e| CliError::input(format!("{}: cannot write: {e}", path.display())))?;
+    }
+    if let Some(p) = &inputs.plots {
+        rio_cli::report::write_report(out_dir, p, inputs.summary, inputs.metrics)
+            .map_err(|e| CliError::input(format!("{}: cannot write the report: {e}", out_dir.display())))?;
     }
     Ok(())
 }

@@ -109,7 +109,8 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
     } else {
         None
     };
-    write_reports(&args.out, &ReportInputs { summary: &text, metrics: metrics.as_ref() })?;
+    let plots = rio_cli::report::PlotInputs { run: &out, truth: &input.truth, true_extrinsics: input.true_extrinsics };
+    write_reports(&args.out, &ReportInputs { summary: &text, metrics: metrics.as_ref(), plots: Some(plots) })?;
     super::print_stdout(&format!("{text}\noutput: {}\n", args.out.display()));
     Ok(())
 }

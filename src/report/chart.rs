@@ -1,0 +1,220 @@
+//! The one chart every plot is drawn with: vertically stacked panels sharing an x axis,
+//! each with line series (solid or dashed), shaded bands and a legend.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// One curve.
+#[derive(Clone, Debug)]
+pub struct Series {
+    pub name: String,
+    pub color: RGBColor,
+    pub dashed: bool,
+    pub points: Vec<(f64, f64)>,
+}
+
+impl Series {
+    pub fn solid(name: impl Into<String>, color: RGBColor, points: Vec<(f64, f64)>) -> Self {
+        Series { name: name.into(), color, dashed: false, points }
+    }
+    pub fn dashed(name: impl Into<String>, color: RGBColor, points: Vec<(f64, f64)>) -> Self {
+        Series { name: name.into(), color, dashed: true, points }
+    }
+}
+
+/// A shaded region between `lower` and `upper` (x, y_low, y_high).
+#[derive(Clone, Debug)]
+pub struct Band {
+    pub name: String,
+    pub color: RGBColor,
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+/// One panel of a chart.
+#[derive(Clone, Debug, Default)]
+pub struct Panel {
+    pub y_label: String,
+    pub series: Vec<Series>,
+    pub bands: Vec<Band>,
+    /// Horizontal reference lines (y, label).
+    pub hlines: Vec<(f64, String)>,
+    /// A fixed y range; else the range of the data.
+    pub y_range: Option<(f64, f64)>,
+    /// Same scale on both axes (top views).
+    pub equal_aspect: bool,
+}
+
+pub const TRUTH: RGBColor = RGBColor(40, 40, 40);
+pub const C_X: RGBColor = RGBColor(214, 39, 40);
+pub const C_Y: RGBColor = RGBColor(44, 160, 44);
+pub const C_Z: RGBColor = RGBColor(31, 119, 180);
+pub const C_4: RGBColor = RGBColor(255, 127, 14);
+pub const C_5: RGBColor = RGBColor(148, 103, 189);
+pub const EST: RGBColor = C_Z;
+pub const AXES: [RGBColor; 3] = [C_X, C_Y, C_Z];
+
+fn finite_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    values.filter(|v| v.is_finite()).fold(None, |acc, v| match acc {
+        None => Some((v, v)),
+        Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
+    })
+}
+
+/// Pads a range by 5 % each side, and widens an empty or degenerate one.
+fn padded((lo, hi): (f64, f64)) -> (f64, f64) {
+    let span = hi - lo;
+    if span <= 1e-12 * lo.abs().max(1.0) {
+        let d = (lo.abs() * 0.1).max(1e-3);
+        return (lo - d, hi + d);
+    }
+    (lo - 0.05 * span, hi + 0.05 * span)
+}
+
+fn x_range(panels: &[Panel]) -> (f64, f64) {
+    let xs = panels.iter().flat_map(|p| {
+        p.series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|q| q.0))
+            .chain(p.bands.iter().flat_map(|b| b.points.iter().map(|q| q.0)))
+            .collect::<Vec<_>>()
+    });
+    finite_range(xs).unwrap_or((0.0, 1.0))
+}
+
+fn y_range(p: &Panel) -> (f64, f64) {
+    if let Some(r) = p.y_range {
+        return r;
+    }
+    let ys = p
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|q| q.1))
+        .chain(p.bands.iter().flat_map(|b| b.points.iter().flat_map(|q| [q.1, q.2])))
+        .chain(p.hlines.iter().map(|h| h.0));
+    padded(finite_range(ys).unwrap_or((0.0, 1.0)))
+}
+
+fn finite2(points: &[(f64, f64)]) -> impl Iterator<Item = (f64, f64)> + '_ {
+    points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite())
+}
+
+/// Draws `panels` stacked under `title`, sharing the x axis labelled `x_label`, into an SVG
+/// of `size` pixels (the height is per panel when `size.1` is 0: 260 px each).
+pub fn line_chart(title: &str, x_label: &str, panels: &[Panel], size: (u32, u32)) -> String {
+    let size = if size.1 == 0 { (size.0, 60 + 260 * panels.len().max(1) as u32) } else { size };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        // Drawing into a string cannot fail but for a plotters bug; an incomplete plot is
+        // better than no report, so errors are ignored.
+        let _ = draw(&root, title, x_label, panels);
+        let _ = root.present();
+    }
+    svg
+}
+
+fn draw(
+    root: &DrawingArea<SVGBackend, Shift>,
+    title: &str,
+    x_label: &str,
+    panels: &[Panel],
+) -> Result<(), Box<dyn std::error::Error>> {
+    root.fill(&WHITE)?;
+    let area = root.titled(title, ("sans-serif", 22).into_font())?;
+    if panels.is_empty() {
+        area.draw(&Text::new("no data", (20, 20), ("sans-serif", 16).into_font()))?;
+        return Ok(());
+    }
+    let xr = padded(x_range(panels));
+    let n = panels.len();
+    let cells = area.split_evenly((n, 1));
+    for (i, (panel, cell)) in panels.iter().zip(cells.iter()).enumerate() {
+        let (mut x0, mut x1) = xr;
+        let (mut y0, mut y1) = y_range(panel);
+        if panel.equal_aspect {
+            // Widen one axis so a metre is as long on both (plot area about w-90 by h-70).
+            let (w, h) = cell.dim_in_pixel();
+            let (pw, ph) = ((w as f64 - 90.0).max(10.0), (h as f64 - 70.0).max(10.0));
+            let (sx, sy) = ((x1 - x0) / pw, (y1 - y0) / ph);
+            if sx > sy {
+                let c = 0.5 * (y0 + y1);
+                y0 = c - 0.5 * sx * ph;
+                y1 = c + 0.5 * sx * ph;
+            } else {
+                let c = 0.5 * (x0 + x1);
+                x0 = c - 0.5 * sy * pw;
+                x1 = c + 0.5 * sy * pw;
+            }
+        }
+        let last = i + 1 == n;
+        let mut chart = ChartBuilder::on(cell)
+            .margin(8)
+            .margin_right(20)
+            .x_label_area_size(if last { 45 } else { 25 })
+            .y_label_area_size(75)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        let mut mesh = chart.configure_mesh();
+        mesh.light_line_style(RGBColor(235, 235, 235))
+            .bold_line_style(RGBColor(210, 210, 210))
+            .y_desc(panel.y_label.as_str())
+            .label_style(("sans-serif", 13))
+            .axis_desc_style(("sans-serif", 15))
+            .x_labels(10)
+            .y_labels(6);
+        if last || panel.equal_aspect {
+            mesh.x_desc(x_label);
+        }
+        mesh.draw()?;
+
+        for b in &panel.bands {
+            let pts: Vec<(f64, f64, f64)> =
+                b.points.iter().copied().filter(|(x, l, h)| x.is_finite() && l.is_finite() && h.is_finite()).collect();
+            if pts.len() < 2 {
+                continue;
+            }
+            let mut poly: Vec<(f64, f64)> = pts.iter().map(|p| (p.0, p.2)).collect();
+            poly.extend(pts.iter().rev().map(|p| (p.0, p.1)));
+            let color = b.color;
+            chart
+                .draw_series(std::iter::once(Polygon::new(poly, color.mix(0.18).filled())))?
+                .label(b.name.as_str())
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.3).filled()));
+        }
+        for (y, label) in &panel.hlines {
+            let (y, grey) = (*y, RGBColor(120, 120, 120));
+            let drawn = chart.draw_series(DashedLineSeries::new([(x0, y), (x1, y)], 6, 4, grey.stroke_width(1)))?;
+            if !label.is_empty() {
+                drawn.label(label.as_str()).legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], grey));
+            }
+        }
+        for s in &panel.series {
+            let color = s.color;
+            let style = color.stroke_width(2);
+            let pts: Vec<(f64, f64)> = finite2(&s.points).collect();
+            let drawn = if s.dashed {
+                chart.draw_series(DashedLineSeries::new(pts, 7, 4, style))?
+            } else {
+                chart.draw_series(LineSeries::new(pts, style))?
+            };
+            let dashed = s.dashed;
+            drawn.label(s.name.as_str()).legend(move |(x, y)| {
+                if dashed {
+                    PathElement::new([(x, y), (x + 8, y)], color.stroke_width(2))
+                } else {
+                    PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2))
+                }
+            });
+        }
+        let labelled = !panel.series.is_empty() || !panel.bands.is_empty() || !panel.hlines.is_empty();
+        if labelled {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(RGBColor(180, 180, 180))
+                .label_font(("sans-serif", 13))
+                .draw()?;
+        }
+    }
+    Ok(())
+}

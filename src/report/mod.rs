@@ -1,0 +1,108 @@
+//! Plots of a run and the self-contained report.html (docs/cli.md, "The output folder").
+//!
+//! Every plot is an SVG string drawn with `plotters`' SVG backend, whose text needs no font
+//! files; there are no PNGs, because the bitmap backend needs a TrueType font from the system
+//! or one shipped with the program. The time axis is seconds from the first estimate.
+
+mod calibration;
+mod chart;
+mod errors;
+mod html;
+mod scans;
+mod trajectory;
+
+pub use calibration::extrinsics_plot;
+pub use chart::{line_chart, Band, Panel, Series};
+pub use errors::{nees_plot, position_error_plot};
+pub use html::report_html;
+pub use scans::scans_plot;
+pub use trajectory::{position_plot, top_view_plot};
+
+use crate::run::RunOutput;
+use eskf::Time;
+use sensors::{Extrinsics, StampedPose};
+use std::path::{Path, PathBuf};
+
+/// The report's HTML file in the output folder.
+pub const REPORT_FILE: &str = "report.html";
+
+/// What the plots are made from.
+#[derive(Clone, Copy)]
+pub struct PlotInputs<'a> {
+    pub run: &'a RunOutput,
+    /// Ground-truth poses (empty when there is none), time-ordered.
+    pub truth: &'a [StampedPose],
+    pub true_extrinsics: Option<Extrinsics>,
+}
+
+impl PlotInputs<'_> {
+    /// The time origin of every plot: the first estimate, else the first truth pose or scan.
+    pub fn t0(&self) -> Time {
+        self.run
+            .estimates
+            .first()
+            .map(|e| e.t)
+            .or_else(|| self.truth.first().map(|p| p.t))
+            .or_else(|| self.run.scans.first().map(|s| s.t))
+            .unwrap_or(Time::ZERO)
+    }
+}
+
+/// One plot: its file name in the output folder, its title and the SVG text.
+#[derive(Clone, Debug)]
+pub struct Plot {
+    pub file: &'static str,
+    pub title: String,
+    pub svg: String,
+}
+
+/// Every plot the inputs allow (the error and NEES plots need ground truth).
+pub fn plots(inputs: &PlotInputs) -> Vec<Plot> {
+    let mut out = vec![top_view_plot(inputs), position_plot(inputs)];
+    if !inputs.truth.is_empty() {
+        out.push(position_error_plot(inputs));
+        out.push(nees_plot(inputs));
+    }
+    out.push(extrinsics_plot(inputs));
+    out.push(scans_plot(inputs));
+    out
+}
+
+/// Writes every plot as SVG and report.html into `out_dir`; returns the files written.
+pub fn write_report(
+    out_dir: &Path,
+    inputs: &PlotInputs,
+    summary: &str,
+    metrics: Option<&crate::eval::Metrics>,
+) -> std::io::Result<Vec<PathBuf>> {
+    let plots = plots(inputs);
+    let mut written = Vec::new();
+    for p in &plots {
+        let path = out_dir.join(p.file);
+        std::fs::write(&path, &p.svg)?;
+        written.push(path);
+    }
+    let path = out_dir.join(REPORT_FILE);
+    std::fs::write(&path, report_html(summary, metrics, &plots))?;
+    written.push(path);
+    Ok(written)
+}
+
+/// At most `max` evenly spaced items of `items` (always keeping the last), so that long
+/// runs at IMU rate give SVGs of a reasonable size.
+pub(crate) fn decimate<T: Copy>(items: &[T], max: usize) -> Vec<T> {
+    if items.len() <= max || max < 2 {
+        return items.to_vec();
+    }
+    let step = items.len().div_ceil(max - 1);
+    let mut out: Vec<T> = items.iter().step_by(step).copied().collect();
+    if let Some(last) = items.last() {
+        if !(items.len() - 1).is_multiple_of(step) {
+            out.push(*last);
+        }
+    }
+    out
+}
+
+/// Points kept per curve.
+pub(crate) const MAX_POINTS: usize = 2500;
