@@ -3,7 +3,7 @@
 
 use eskf::Time;
 use rio::{RioConfig, RioEstimator, ScanReport};
-use sensors::imu::{init_from_rest, init_from_state, ImuInit, ImuState, InitSigmas, RestInitConfig};
+use sensors::imu::{init_from_rest, init_from_state, ImuInit, ImuNoise, ImuState, InitSigmas, RestInitConfig};
 use sensors::{Extrinsics, ImuSample, Record, StampedPose};
 use std::time::Instant;
 
@@ -26,7 +26,7 @@ const REST_SEARCH_S: f64 = 2.0;
 /// Yaw accuracy of a reference pose (ground truth or a known start), rad.
 const REFERENCE_YAW_SIGMA: f64 = 0.01;
 
-fn initial_state(records: &[Record], start: Start) -> eskf::Result<(ImuInit, ImuSample)> {
+fn initial_state(records: &[Record], start: Start, filter_noise: &ImuNoise) -> eskf::Result<(ImuInit, ImuSample)> {
     let imu: Vec<ImuSample> =
         records.iter().filter_map(|r| if let Record::Imu(s) = r { Some(*s) } else { None }).collect();
     let Some(first) = imu.first().copied() else {
@@ -46,10 +46,13 @@ fn initial_state(records: &[Record], start: Start) -> eskf::Result<(ImuInit, Imu
         Start::Rest { reference } => {
             let window: Vec<ImuSample> =
                 imu.iter().take_while(|s| s.t.seconds_since(first.t) <= REST_SEARCH_S).copied().collect();
-            // Rest is detected against the IMU's datasheet noise, not the filter's
-            // vibration-inflated densities, which would mistake a gentle take-off for rest.
+            // Rest is detected against the IMU's datasheet noise first: the filter's
+            // vibration-inflated densities would mistake a gentle take-off for rest. An IMU
+            // noisier than its datasheet finds no rest that way; then the filter's densities
+            // are used (within the short window, so the take-off is still excluded).
             let (mut init, period) =
                 init_from_rest(&window, &sensors::imu::ImuNoise::default(), &RestInitConfig::default())
+                    .or_else(|_| init_from_rest(&window, filter_noise, &RestInitConfig::default()))
                     .map_err(|e| eskf::FilterError::model("initialisation", e.to_string()))?;
             if let Some(r) = reference {
                 // Keep the IMU's roll and pitch; take position and yaw from the reference.
@@ -114,7 +117,7 @@ pub fn run_with_progress(
     progress: &mut dyn FnMut(usize),
 ) -> eskf::Result<RunOutput> {
     let began = Instant::now();
-    let (init, first_imu) = initial_state(records, start)?;
+    let (init, first_imu) = initial_state(records, start, &config.imu)?;
     let mut est = RioEstimator::new(config.clone(), &init, first_imu, extrinsics)?;
     let mut out = RunOutput {
         estimates: Vec::new(),
