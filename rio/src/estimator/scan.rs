@@ -4,6 +4,7 @@ use super::{LandmarkTrack, RioEstimator, ScanReport, UpdateCounts};
 use crate::doppler::ransac::estimate_ego_velocity;
 use crate::doppler::unwrap::unwrap_points;
 use crate::matching::associate::{associate, UncertainPoint};
+use crate::models::doppler::radar_velocity;
 use crate::models::{
     initialize_landmark, DopplerVelocity, LandmarkDistance, LandmarkObservation, PoseBlocks, TrailDistance,
     TrailObservation,
@@ -41,7 +42,9 @@ impl RioEstimator {
             crate::estimator::StageTimes { preprocess: started.elapsed().as_secs_f64(), ..Default::default() };
 
         // Doppler: unwrap against the predicted radar velocity, RANSAC, update.
-        let v_r = self.predicted_radar_velocity()?;
+        let (imu, state) = (&self.imu, self.filter.state());
+        let v_r =
+            radar_velocity(state, imu.velocity, imu.orientation, imu.gyro_bias, &self.extrinsics, &self.last_imu.gyro)?;
         let points = match unwrap_points(&filtered.points, &v_r, &cfg.doppler_unwrap) {
             Ok(u) => {
                 report.unwrap = u.counts;
@@ -200,15 +203,6 @@ impl RioEstimator {
             promoted += 1;
         }
         Ok(promoted)
-    }
-
-    /// v_R = R_IRᵀ (R_WIᵀ v_W + (ω̃ − b_g) × t_IR) at the current state.
-    fn predicted_radar_velocity(&self) -> Result<Vector3<f64>> {
-        let s = self.filter.state();
-        let (q, v, bg) = (s.get(self.imu.orientation)?, s.get(self.imu.velocity)?, s.get(self.imu.gyro_bias)?);
-        let ext = self.extrinsics.read(s)?;
-        let w = self.last_imu.gyro - bg;
-        Ok(ext.rotation.inverse() * (q.inverse() * v + w.cross(&ext.translation)))
     }
 
     /// A world point in the current radar frame (eq. 6), and the rotation world → radar.

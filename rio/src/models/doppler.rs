@@ -109,12 +109,25 @@ impl DopplerVelocity {
 
     /// `v_R`, the radar's velocity in its own frame, at `state`.
     pub fn radar_velocity(&self, state: &State) -> Result<Vector3<f64>> {
-        let v = state.get(self.velocity)?;
-        let r_wi = state.get(self.orientation)?;
-        let omega = self.gyro - state.get(self.gyro_bias)?;
-        let (t_ir, r_ir) = self.extrinsics.read_matrices(state)?;
-        Ok(r_ir.transpose() * (r_wi.inverse() * v + omega.cross(&t_ir)))
+        radar_velocity(state, self.velocity, self.orientation, self.gyro_bias, &self.extrinsics, &self.gyro)
     }
+}
+
+/// `v_R = R_IRᵀ (R_WIᵀ v_W + (ω̃ − b_g) × t_IR)`: the radar's velocity in its own frame,
+/// from the IMU blocks, the extrinsics and the gyroscope reading `gyro` (IMU frame).
+pub fn radar_velocity(
+    state: &State,
+    velocity: BlockId<Vector3<f64>>,
+    orientation: BlockId<So3>,
+    gyro_bias: BlockId<Vector3<f64>>,
+    extrinsics: &RadarExtrinsics,
+    gyro: &Vector3<f64>,
+) -> Result<Vector3<f64>> {
+    let v = state.get(velocity)?;
+    let r_wi = state.get(orientation)?;
+    let omega = gyro - state.get(gyro_bias)?;
+    let (t_ir, r_ir) = extrinsics.read_matrices(state)?;
+    Ok(r_ir.transpose() * (r_wi.inverse() * v + omega.cross(&t_ir)))
 }
 
 impl MeasurementModel for DopplerVelocity {
