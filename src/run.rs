@@ -116,6 +116,19 @@ pub fn run_with_progress(
     start: Start,
     progress: &mut dyn FnMut(usize),
 ) -> eskf::Result<RunOutput> {
+    run_with_hooks(records, config, extrinsics, start, progress, &mut |_| {})
+}
+
+/// [`run_with_progress`], also calling `on_estimate` with each estimate as soon as it is made
+/// (the MAVLink bridge streams them while the run goes).
+pub fn run_with_hooks(
+    records: &[Record],
+    config: &RioConfig,
+    extrinsics: &Extrinsics,
+    start: Start,
+    progress: &mut dyn FnMut(usize),
+    on_estimate: &mut dyn FnMut(&Estimate),
+) -> eskf::Result<RunOutput> {
     let began = Instant::now();
     let (init, first_imu) = initial_state(records, start, &config.imu)?;
     let mut est = RioEstimator::new(config.clone(), &init, first_imu, extrinsics)?;
@@ -137,14 +150,16 @@ pub fn run_with_progress(
                 out.imu_steps += 1;
                 let cov = est.imu_covariance();
                 let sd = |i: usize| cov[(i, i)].max(0.0).sqrt();
-                out.estimates.push(Estimate {
+                let estimate = Estimate {
                     t: s.t,
                     state: est.imu_state(),
                     position_sigma: [sd(0), sd(1), sd(2)],
                     orientation_sigma: [sd(3), sd(4), sd(5)],
                     imu_variance: std::array::from_fn(|k| cov[(k, k)]),
                     extrinsics: est.extrinsics(),
-                });
+                };
+                on_estimate(&estimate);
+                out.estimates.push(estimate);
             }
             Record::Radar(scan) if scan.t > first_imu.t => est.push_scan(scan.clone()),
             _ => {}

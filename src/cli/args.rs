@@ -119,7 +119,8 @@ Examples:
   rio run                                   the built-in simulated mission
   rio run flight --out flight-run           a dataset directory (imu.csv, radar.csv, ...)
   rio run flight.mcap --calibration calib.toml --radar-stamp trigger
-  rio run flight.bag --ablation fixed-calibration --start ground-truth";
+  rio run flight.bag --ablation fixed-calibration --start ground-truth
+  rio run flight --mavlink udp:127.0.0.1:14580   stream the estimate to PX4 SITL as MAVLink ODOMETRY";
 
 const SIMULATE_EXAMPLES: &str = "\
 Examples:
@@ -165,6 +166,85 @@ pub struct RunArgs {
 
     #[command(flatten)]
     pub ros: RosArgs,
+
+    #[command(flatten)]
+    pub mavlink: MavlinkArgs,
+}
+
+/// Streaming the estimate to a flight controller (docs/flight-stack.md).
+#[derive(Debug, Args, Default)]
+#[command(next_help_heading = "MAVLink bridge (to PX4 / ArduPilot)")]
+pub struct MavlinkArgs {
+    /// Send the estimate as MAVLink 2 ODOMETRY (and a 1 Hz HEARTBEAT) over UDP while the run
+    /// goes, e.g. udp:127.0.0.1:14580 (PX4 SITL's onboard link).
+    #[arg(long, value_name = "udp:HOST:PORT", value_parser = parse_endpoint)]
+    pub mavlink: Option<rio_cli::mavlink::Endpoint>,
+
+    /// `realtime`: send at the recording's speed (the run waits); `fast`: as fast as the run goes.
+    #[arg(long, value_enum, value_name = "PACE", default_value_t = PaceArg::Realtime, requires = "mavlink")]
+    pub mavlink_pace: PaceArg,
+
+    /// Most ODOMETRY messages per second of recording time (at most one per IMU sample).
+    #[arg(long, value_name = "HZ", default_value_t = rio_cli::mavlink::bridge::DEFAULT_RATE_HZ,
+          value_parser = parse_rate, requires = "mavlink")]
+    pub mavlink_rate: f64,
+
+    /// The pose's frame_id: `local-frd` (heading arbitrary; ArduPilot needs it, PX4 takes it) or
+    /// `local-ned` (only if the world's y axis points north). The numbers are the same.
+    #[arg(long, value_enum, value_name = "FRAME", default_value_t = MavFrameArg::LocalFrd, requires = "mavlink")]
+    pub mavlink_frame: MavFrameArg,
+
+    /// MAVLink system id of the messages: the vehicle's (usually 1).
+    #[arg(long, value_name = "ID", default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..), requires = "mavlink")]
+    pub mavlink_sysid: u8,
+}
+
+fn parse_endpoint(s: &str) -> Result<rio_cli::mavlink::Endpoint, String> {
+    s.parse().map_err(|e: rio_cli::mavlink::EndpointError| e.to_string())
+}
+
+fn parse_rate(s: &str) -> Result<f64, String> {
+    let max = rio_cli::mavlink::bridge::MAX_RATE_HZ;
+    match s.parse::<f64>() {
+        Ok(r) if r.is_finite() && r > 0.0 && r <= max => Ok(r),
+        _ => Err(format!("'{s}' is not a rate in Hz in (0, {max}]")),
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Default)]
+pub enum PaceArg {
+    /// At the recording's speed.
+    #[default]
+    Realtime,
+    /// As fast as the estimator runs.
+    Fast,
+}
+
+impl From<PaceArg> for rio_cli::mavlink::Pace {
+    fn from(p: PaceArg) -> Self {
+        match p {
+            PaceArg::Realtime => rio_cli::mavlink::Pace::Realtime,
+            PaceArg::Fast => rio_cli::mavlink::Pace::Fast,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Default)]
+pub enum MavFrameArg {
+    /// MAV_FRAME_LOCAL_FRD (20).
+    #[default]
+    LocalFrd,
+    /// MAV_FRAME_LOCAL_NED (1).
+    LocalNed,
+}
+
+impl From<MavFrameArg> for rio_cli::mavlink::MavFrameChoice {
+    fn from(f: MavFrameArg) -> Self {
+        match f {
+            MavFrameArg::LocalFrd => rio_cli::mavlink::MavFrameChoice::LocalFrd,
+            MavFrameArg::LocalNed => rio_cli::mavlink::MavFrameChoice::LocalNed,
+        }
+    }
 }
 
 /// Options for .bag and .mcap inputs (ignored for a dataset directory).
@@ -315,6 +395,11 @@ impl RunArgs {
                 trigger_topic: None,
                 doppler_field: None,
                 radar_stamp: RadarStampArg::Auto,
+            },
+            mavlink: MavlinkArgs {
+                mavlink_rate: rio_cli::mavlink::bridge::DEFAULT_RATE_HZ,
+                mavlink_sysid: 1,
+                ..MavlinkArgs::default()
             },
         }
     }

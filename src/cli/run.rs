@@ -1,14 +1,15 @@
 //! `rio run` (and `rio` with no arguments): get the records (simulate the built-in flight or
 //! read a recording), run the estimator, print the summary and write the output folder.
 
-use super::args::RunArgs;
+use super::args::{MavlinkArgs, RunArgs};
 use super::error::{CliError, CliResult};
 use super::output::{create_dir, write_outputs, GroundTruth};
 use super::progress;
 use super::reports::{write_reports, ReportInputs};
 use super::summary::{summary, SummaryInput};
 use rio::RioConfig;
-use rio_cli::run::{run_with_progress, Start};
+use rio_cli::mavlink::{Bridge, BridgeConfig, GyroCursor, UdpSink};
+use rio_cli::run::{run_with_hooks, Start};
 use rio_cli::sim::{simulate, SimConfig};
 use sensors::io::{open_recording, read_calibration, RosReadOptions};
 use sensors::{Extrinsics, Record, StampedPose};
@@ -71,10 +72,24 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
     };
     create_dir(&args.out)?;
 
+    let mut bridge = match &args.mavlink.mavlink {
+        Some(endpoint) => Some(open_bridge(endpoint, &args.mavlink)?),
+        None => None,
+    };
+    let mut gyro = GyroCursor::new(&input.records);
     let bar = progress::bar("running ", input.records.len() as u64);
-    let result = run_with_progress(&input.records, &config, &input.initial_extrinsics, start, &mut |done| {
-        bar.set_position(done as u64)
-    });
+    let result = run_with_hooks(
+        &input.records,
+        &config,
+        &input.initial_extrinsics,
+        start,
+        &mut |done| bar.set_position(done as u64),
+        &mut |e| {
+            if let Some(b) = bridge.as_mut() {
+                b.on_estimate(e, gyro.gyro_at(e.t));
+            }
+        },
+    );
     bar.finish_and_clear();
     let out = result.map_err(|e| match &e {
         eskf::FilterError::Model { model, .. } if model == "initialisation" || model == "run" => {
@@ -111,8 +126,40 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
     };
     let plots = rio_cli::report::PlotInputs { run: &out, truth: &input.truth, true_extrinsics: input.true_extrinsics };
     write_reports(&args.out, &ReportInputs { summary: &text, metrics: metrics.as_ref(), plots: Some(plots) })?;
-    super::print_stdout(&format!("{text}\noutput: {}\n", args.out.display()));
+    let mavlink = bridge.map(|b| mavlink_line(&b, &args.mavlink)).unwrap_or_default();
+    super::print_stdout(&format!("{text}\n{mavlink}output: {}\n", args.out.display()));
     Ok(())
+}
+
+fn open_bridge(endpoint: &rio_cli::mavlink::Endpoint, args: &MavlinkArgs) -> CliResult<Bridge<UdpSink>> {
+    let sink = UdpSink::open(endpoint).map_err(|e| CliError::input(format!("--mavlink {e}")))?;
+    let config = BridgeConfig {
+        rate_hz: args.mavlink_rate,
+        pace: args.mavlink_pace.into(),
+        frame: args.mavlink_frame.into(),
+        system_id: args.mavlink_sysid,
+        ..BridgeConfig::default()
+    };
+    Bridge::new(sink, config).map_err(|e| CliError::input(format!("--mavlink-rate: {e}")))
+}
+
+/// One line on what the bridge sent, e.g. for checking the rate and the link.
+fn mavlink_line(bridge: &Bridge<UdpSink>, args: &MavlinkArgs) -> String {
+    let s = bridge.stats();
+    let endpoint = args.mavlink.as_ref().map(ToString::to_string).unwrap_or_default();
+    let per_message = s.odometry_bytes.checked_div(s.odometry).unwrap_or(0);
+    let rate = s.rate_hz().map_or_else(|| "-".to_string(), |r| format!("{r:.1}"));
+    let errors = match &s.first_error {
+        Some(e) => format!(", {} send errors (first: {e})", s.send_errors),
+        None => String::new(),
+    };
+    format!(
+        "mavlink: {} ODOMETRY ({per_message} B each, {rate} Hz of recording time) and {} HEARTBEAT, {} B to {endpoint} ({}){errors}\n",
+        s.odometry,
+        s.heartbeats,
+        s.bytes,
+        bridge.sink().target,
+    )
 }
 
 fn load_config(path: &Path) -> CliResult<RioConfig> {
