@@ -29,12 +29,13 @@ fn rio(args: &[&str], cwd: &Path) -> Output {
 }
 
 #[test]
-fn run_writes_svg_plots_and_a_self_contained_report() {
+fn run_writes_svg_and_png_plots_and_a_self_contained_report() {
     let dir = temp_dir("run");
     std::fs::write(dir.join("short.toml"), SHORT_FLIGHT).unwrap();
     rio(&["simulate", "--out", "sim", "--config", "short.toml"], &dir);
     rio(&["run", "sim", "--out", "out"], &dir);
     let out = dir.join("out");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     for (file, title) in PLOTS {
         let svg = std::fs::read_to_string(out.join(file)).unwrap_or_else(|e| panic!("{file}: {e}"));
         assert!(svg.trim_start().starts_with("<svg"), "{file}");
@@ -42,8 +43,17 @@ fn run_writes_svg_plots_and_a_self_contained_report() {
         assert!(svg.contains(title), "{file} has no title {title}");
         assert!(svg.contains("[s]") || file == "top_view.svg", "{file}: time axis label");
         assert!(!svg.contains("NaN"), "{file} has NaN");
+        // The same plot as PNG, beside it.
+        let png_file = file.replace(".svg", ".png");
+        let bytes = std::fs::read(out.join(&png_file)).unwrap_or_else(|e| panic!("{png_file}: {e}"));
+        let mut png = png::Decoder::new(std::io::Cursor::new(&bytes[..])).read_info().expect("a PNG header");
+        let mut rgb = vec![0; png.output_buffer_size().unwrap()];
+        let info = png.next_frame(&mut rgb).expect("PNG data");
+        assert!((800..=900).contains(&info.width) && (400..=1200).contains(&info.height), "{png_file}: {info:?}");
+        let ink = rgb[..info.buffer_size()].chunks_exact(3).filter(|c| c != &[255, 255, 255]).count();
+        assert!(ink > 10_000, "{png_file}: {ink} non-white pixels");
+        assert!(html.contains(&format!("href=\"{png_file}\"")), "report.html links {png_file}");
     }
-    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.starts_with("<!DOCTYPE html>"));
     assert!(html.trim_end().ends_with("</html>"));
     assert_eq!(html.matches("<svg").count(), PLOTS.len(), "every plot inline");

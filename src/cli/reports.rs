@@ -1,7 +1,7 @@
 //! The reports of a run, written into its output folder after the estimator's files.
 //!
 //! summary.txt (the printed summary table), metrics.json (src/eval/) when there is ground
-//! truth, and the plots (*.svg) with report.html (src/report/).
+//! truth, and the plots (*.svg, *.png) with report.html (src/report/).
 
 use super::error::{CliError, CliResult};
 use std::path::Path;

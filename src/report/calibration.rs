@@ -1,6 +1,6 @@
 //! Convergence of the radar-to-IMU extrinsics.
 
-use super::chart::{line_chart, Panel, Series, AXES, C_5, TRUTH};
+use super::chart::{Chart, Panel, Series, AXES, C_5, TRUTH};
 use super::{decimate, Plot, PlotInputs, MAX_POINTS};
 use eskf::so3;
 
@@ -41,6 +41,6 @@ pub fn extrinsics_plot(inputs: &PlotInputs) -> Plot {
         None => Vec::new(),
     };
     panels.push(Panel { y_label: label.into(), series: vec![Series::solid(name, C_5, rot)], ..Panel::default() });
-    let title = "Radar-to-IMU extrinsics against time".to_string();
-    Plot { file: "extrinsics.svg", svg: line_chart(&title, "time [s]", &panels, (900, 0)), title }
+    let title = "Radar-to-IMU extrinsics against time";
+    Plot::new("extrinsics.svg", Chart::new(title, "time [s]", panels, (900, 0)))
 }

@@ -1,6 +1,8 @@
 //! The one chart every plot is drawn with: vertically stacked panels sharing an x axis,
 //! each with line series (solid or dashed), shaded bands and a legend.
 
+use super::font::{self, FAMILY};
+use super::raster::Raster;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -98,31 +100,73 @@ fn finite2(points: &[(f64, f64)]) -> impl Iterator<Item = (f64, f64)> + '_ {
     points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite())
 }
 
-/// Draws `panels` stacked under `title`, sharing the x axis labelled `x_label`, into an SVG
-/// of `size` pixels (the height is per panel when `size.1` is 0: 260 px each).
-pub fn line_chart(title: &str, x_label: &str, panels: &[Panel], size: (u32, u32)) -> String {
-    let size = if size.1 == 0 { (size.0, 60 + 260 * panels.len().max(1) as u32) } else { size };
-    let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        // Drawing into a string cannot fail but for a plotters bug; an incomplete plot is
-        // better than no report, so errors are ignored.
-        let _ = draw(&root, title, x_label, panels);
-        let _ = root.present();
-    }
-    svg
+/// A chart: panels stacked under a title, sharing the x axis. [`Chart::svg`] and
+/// [`Chart::png`] draw it with the same code, one backend each.
+#[derive(Clone, Debug)]
+pub struct Chart {
+    pub title: String,
+    pub x_label: String,
+    pub panels: Vec<Panel>,
+    /// Width and height in pixels.
+    pub size: (u32, u32),
 }
 
-fn draw(
-    root: &DrawingArea<SVGBackend, Shift>,
-    title: &str,
-    x_label: &str,
-    panels: &[Panel],
-) -> Result<(), Box<dyn std::error::Error>> {
+impl Chart {
+    /// A chart of `size` pixels; when `size.1` is 0 the height is 60 px plus 260 px per panel.
+    pub fn new(title: impl Into<String>, x_label: impl Into<String>, panels: Vec<Panel>, size: (u32, u32)) -> Self {
+        let size = if size.1 == 0 { (size.0, 60 + 260 * panels.len().max(1) as u32) } else { size };
+        Chart { title: title.into(), x_label: x_label.into(), panels, size }
+    }
+
+    /// The chart as SVG text (its text drawn by the viewer, in its sans-serif font).
+    pub fn svg(&self) -> String {
+        // plotters lays out text with the registered font's metrics, also for SVG. The font is
+        // embedded and parsed by the tests, so this cannot fail; `png` would report it.
+        let _ = font::register();
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, self.size).into_drawing_area();
+            // Drawing into a string cannot fail but for a plotters bug; errors are ignored
+            // for the same reason.
+            let _ = draw(&root, self);
+            let _ = root.present();
+        }
+        svg
+    }
+
+    /// The chart as a PNG file (8-bit RGB), its text drawn with the shipped font.
+    pub fn png(&self) -> std::io::Result<Vec<u8>> {
+        font::register()?;
+        let (w, h) = self.size;
+        let failed =
+            |e: &dyn std::fmt::Display| std::io::Error::other(format!("{}: cannot draw the PNG: {e}", self.title));
+        let mut rgb = vec![0u8; w as usize * h as usize * 3];
+        {
+            let root = Raster(BitMapBackend::with_buffer(&mut rgb, (w, h))).into_drawing_area();
+            draw(&root, self).map_err(|e| failed(&e))?;
+            root.present().map_err(|e| failed(&e))?;
+        }
+        let mut out = Vec::with_capacity(rgb.len() / 16);
+        let mut encoder = png::Encoder::new(&mut out, w, h);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        let mut writer = encoder.write_header().map_err(|e| failed(&e))?;
+        writer.write_image_data(&rgb).map_err(|e| failed(&e))?;
+        writer.finish().map_err(|e| failed(&e))?;
+        Ok(out)
+    }
+}
+
+/// Draws `c` on any backend (SVG and bitmap).
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Chart) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    let (title, x_label, panels) = (c.title.as_str(), c.x_label.as_str(), c.panels.as_slice());
     root.fill(&WHITE)?;
-    let area = root.titled(title, ("sans-serif", 22).into_font())?;
+    let area = root.titled(title, (FAMILY, 22).into_font())?;
     if panels.is_empty() {
-        area.draw(&Text::new("no data", (20, 20), ("sans-serif", 16).into_font()))?;
+        area.draw(&Text::new("no data", (20, 20), (FAMILY, 16).into_font()))?;
         return Ok(());
     }
     let xr = padded(x_range(panels));
@@ -157,8 +201,8 @@ fn draw(
         mesh.light_line_style(RGBColor(235, 235, 235))
             .bold_line_style(RGBColor(210, 210, 210))
             .y_desc(panel.y_label.as_str())
-            .label_style(("sans-serif", 13))
-            .axis_desc_style(("sans-serif", 15))
+            .label_style((FAMILY, 13))
+            .axis_desc_style((FAMILY, 15))
             .x_labels(10)
             .y_labels(6);
         if last || panel.equal_aspect {
@@ -212,7 +256,7 @@ fn draw(
                 .position(SeriesLabelPosition::UpperRight)
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(180, 180, 180))
-                .label_font(("sans-serif", 13))
+                .label_font((FAMILY, 13))
                 .draw()?;
         }
     }

@@ -1,6 +1,6 @@
 //! Errors against the truth: position error per axis with ±3σ, and the position NEES.
 
-use super::chart::{line_chart, Band, Panel, Series, AXES, C_Z};
+use super::chart::{Band, Chart, Panel, Series, AXES, C_Z};
 use super::{decimate, Plot, PlotInputs, MAX_POINTS};
 use crate::run::{position_errors, Estimate};
 
@@ -41,8 +41,8 @@ pub fn position_error_plot(inputs: &PlotInputs) -> Plot {
             }
         })
         .collect::<Vec<_>>();
-    let title = "Position error with ±3σ envelope".to_string();
-    Plot { file: "position_error.svg", svg: line_chart(&title, "time [s]", &panels, (900, 0)), title }
+    let title = "Position error with ±3σ envelope";
+    Plot::new("position_error.svg", Chart::new(title, "time [s]", panels, (900, 0)))
 }
 
 /// Position NEES (3 DOF, diagonal covariance) per sample with the two-sided 95 % bounds.
@@ -71,6 +71,6 @@ pub fn nees_plot(inputs: &PlotInputs) -> Plot {
         y_range: Some((0.0, top)),
         ..Panel::default()
     };
-    let title = "Position NEES (3 DOF) with the two-sided 95 % region".to_string();
-    Plot { file: "nees.svg", svg: line_chart(&title, "time [s]", &[panel], (900, 420)), title }
+    let title = "Position NEES (3 DOF) with the two-sided 95 % region";
+    Plot::new("nees.svg", Chart::new(title, "time [s]", vec![panel], (900, 420)))
 }

@@ -1,5 +1,6 @@
-//! report.html: the summary, the metrics table and every plot inline, in one file with no
-//! external assets and no JavaScript.
+//! report.html: the summary, the metrics table and every plot inline as SVG, in one file
+//! with no external assets and no JavaScript; each plot's caption links to its SVG and PNG
+//! files beside it.
 
 use super::Plot;
 use crate::eval::Metrics;
@@ -56,7 +57,7 @@ pub fn report_html(summary: &str, metrics: Option<&Metrics>, plots: &[Plot]) -> 
         s.push_str("<li><a href=\"#metrics\">Metrics</a></li>\n");
     }
     for p in plots {
-        let _ = writeln!(s, "<li><a href=\"#{}\">{}</a></li>", anchor(p), escape(&p.title));
+        let _ = writeln!(s, "<li><a href=\"#{}\">{}</a></li>", escape(p.stem()), escape(&p.title));
     }
     s.push_str("</ul>\n");
     let _ = write!(s, "<h2 id=\"summary\">Summary</h2>\n<pre>{}</pre>\n", escape(summary));
@@ -72,17 +73,15 @@ pub fn report_html(summary: &str, metrics: Option<&Metrics>, plots: &[Plot]) -> 
     for p in plots {
         let _ = write!(
             s,
-            "<figure id=\"{}\">\n<h2>{}</h2>\n{}\n<figcaption>{}</figcaption>\n</figure>\n",
-            anchor(p),
+            "<figure id=\"{}\">\n<h2>{}</h2>\n{}\n<figcaption><a href=\"{file}\">{file}</a> · \
+             <a href=\"{png}\">{png}</a></figcaption>\n</figure>\n",
+            escape(p.stem()),
             escape(&p.title),
             p.svg.trim_start_matches(|c: char| c != '<').trim(),
-            escape(p.file)
+            file = escape(p.file),
+            png = escape(&p.png_file()),
         );
     }
     s.push_str("</body>\n</html>\n");
     s
-}
-
-fn anchor(p: &Plot) -> String {
-    p.file.trim_end_matches(".svg").to_string()
 }

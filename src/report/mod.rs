@@ -1,18 +1,21 @@
 //! Plots of a run and the self-contained report.html (docs/cli.md, "The output folder").
 //!
-//! Every plot is an SVG string drawn with `plotters`' SVG backend, whose text needs no font
-//! files; there are no PNGs, because the bitmap backend needs a TrueType font from the system
-//! or one shipped with the program. The time axis is seconds from the first estimate.
+//! Every plot is one [`Chart`], drawn by the same code twice: as SVG with `plotters`' SVG
+//! backend (text drawn by the viewer) and as PNG with its bitmap backend, whose text is drawn
+//! with DejaVu Sans shipped in the program (assets/fonts/, src/report/font.rs), so no system
+//! font is needed. The time axis is seconds from the first estimate.
 
 mod calibration;
 mod chart;
 mod errors;
+mod font;
 mod html;
+mod raster;
 mod scans;
 mod trajectory;
 
 pub use calibration::extrinsics_plot;
-pub use chart::{line_chart, Band, Panel, Series};
+pub use chart::{Band, Chart, Panel, Series};
 pub use errors::{nees_plot, position_error_plot};
 pub use html::report_html;
 pub use scans::scans_plot;
@@ -20,6 +23,7 @@ pub use trajectory::{position_plot, top_view_plot};
 
 use crate::run::RunOutput;
 use eskf::Time;
+use rayon::prelude::*;
 use sensors::{Extrinsics, StampedPose};
 use std::path::{Path, PathBuf};
 
@@ -48,12 +52,36 @@ impl PlotInputs<'_> {
     }
 }
 
-/// One plot: its file name in the output folder, its title and the SVG text.
+/// One plot: its SVG file name in the output folder, its title, the SVG text and the chart
+/// it is drawn from (for the PNG).
 #[derive(Clone, Debug)]
 pub struct Plot {
     pub file: &'static str,
     pub title: String,
     pub svg: String,
+    pub chart: Chart,
+}
+
+impl Plot {
+    /// Draws the SVG of `chart`, saved as `file` (`*.svg`).
+    pub fn new(file: &'static str, chart: Chart) -> Self {
+        Plot { file, title: chart.title.clone(), svg: chart.svg(), chart }
+    }
+
+    /// The file name without `.svg`: the HTML anchor, and the PNG's name with `.png`.
+    pub fn stem(&self) -> &str {
+        self.file.strip_suffix(".svg").unwrap_or(self.file)
+    }
+
+    /// The PNG's file name in the output folder.
+    pub fn png_file(&self) -> String {
+        format!("{}.png", self.stem())
+    }
+
+    /// The plot as a PNG file.
+    pub fn png(&self) -> std::io::Result<Vec<u8>> {
+        self.chart.png()
+    }
 }
 
 /// Every plot the inputs allow (the error and NEES plots need ground truth).
@@ -68,7 +96,8 @@ pub fn plots(inputs: &PlotInputs) -> Vec<Plot> {
     out
 }
 
-/// Writes every plot as SVG and report.html into `out_dir`; returns the files written.
+/// Writes every plot as SVG and as PNG, and report.html, into `out_dir`; returns the files
+/// written.
 pub fn write_report(
     out_dir: &Path,
     inputs: &PlotInputs,
@@ -76,10 +105,15 @@ pub fn write_report(
     metrics: Option<&crate::eval::Metrics>,
 ) -> std::io::Result<Vec<PathBuf>> {
     let plots = plots(inputs);
+    // The PNGs take most of the time (rasterising); draw them on every core.
+    let pngs: Vec<std::io::Result<Vec<u8>>> = plots.par_iter().map(Plot::png).collect();
     let mut written = Vec::new();
-    for p in &plots {
+    for (p, png) in plots.iter().zip(pngs) {
         let path = out_dir.join(p.file);
         std::fs::write(&path, &p.svg)?;
+        written.push(path);
+        let path = out_dir.join(p.png_file());
+        std::fs::write(&path, png?)?;
         written.push(path);
     }
     let path = out_dir.join(REPORT_FILE);

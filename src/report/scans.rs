@@ -1,6 +1,6 @@
 //! Per-scan statistics: points, RANSAC inliers, accepted updates, landmarks, time per scan.
 
-use super::chart::{line_chart, Panel, Series, AXES, C_4, C_5, C_X, C_Y, C_Z};
+use super::chart::{Chart, Panel, Series, AXES, C_4, C_5, C_X, C_Y, C_Z};
 use super::{decimate, Plot, PlotInputs, MAX_POINTS};
 use rio::ScanReport;
 
@@ -43,6 +43,6 @@ pub fn scans_plot(inputs: &PlotInputs) -> Plot {
             ..Panel::default()
         },
     ];
-    let title = "Per-scan statistics".to_string();
-    Plot { file: "scans.svg", svg: line_chart(&title, "time [s]", &panels, (900, 0)), title }
+    let title = "Per-scan statistics";
+    Plot::new("scans.svg", Chart::new(title, "time [s]", panels, (900, 0)))
 }

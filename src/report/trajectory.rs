@@ -1,6 +1,6 @@
 //! The trajectory: top view (x–y) and position against time, estimate and truth.
 
-use super::chart::{line_chart, Panel, Series, AXES, EST, TRUTH};
+use super::chart::{Chart, Panel, Series, AXES, EST, TRUTH};
 use super::{decimate, Plot, PlotInputs, MAX_POINTS};
 
 /// Top view (x–y, equal scale) of the estimate and the truth.
@@ -12,9 +12,9 @@ pub fn top_view_plot(inputs: &PlotInputs) -> Plot {
         series.push(Series::dashed("ground truth", TRUTH, decimate(&truth, MAX_POINTS)));
     }
     series.push(Series::solid("estimate", EST, decimate(&est, MAX_POINTS)));
-    let title = "Top view".to_string();
+    let title = "Top view";
     let panel = Panel { y_label: "y [m]".into(), series, equal_aspect: true, ..Panel::default() };
-    Plot { file: "top_view.svg", svg: line_chart(&title, "x [m]", &[panel], (800, 700)), title }
+    Plot::new("top_view.svg", Chart::new(title, "x [m]", vec![panel], (800, 700)))
 }
 
 /// Position x, y, z against time, estimate and truth.
@@ -33,6 +33,6 @@ pub fn position_plot(inputs: &PlotInputs) -> Plot {
             Panel { y_label: format!("{} [m]", ["x", "y", "z"][k]), series, ..Panel::default() }
         })
         .collect::<Vec<_>>();
-    let title = "Position against time".to_string();
-    Plot { file: "position.svg", svg: line_chart(&title, "time [s]", &panels, (900, 0)), title }
+    let title = "Position against time";
+    Plot::new("position.svg", Chart::new(title, "time [s]", panels, (900, 0)))
 }
