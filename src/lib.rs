@@ -1,6 +1,7 @@
 //! The `rio` command's library: the radar-inertial simulator and running the estimator.
 
 pub mod eval;
+pub mod fly;
 pub mod mavlink;
 pub mod montecarlo;
 pub mod report;

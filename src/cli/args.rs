@@ -53,6 +53,11 @@ pub enum Command {
     /// consistency test over the runs, optionally the ablations side by side (docs/montecarlo.md).
     #[command(after_help = MONTECARLO_EXAMPLES)]
     Montecarlo(MontecarloArgs),
+    /// Closed-loop flight: a simulated quadrotor flies the mission (take-off, the pattern
+    /// twice, landing) with the estimator as its only observer, under radar drops, bursts,
+    /// IMU jitter and delays; prints the paper's table I and writes plots (docs/fly.md).
+    #[command(after_help = super::fly::FLY_EXAMPLES)]
+    Fly(super::fly::FlyArgs),
 }
 
 /// Where `rio montecarlo` writes by default.

@@ -4,6 +4,7 @@
 pub mod args;
 pub mod error;
 pub mod eval;
+pub mod fly;
 pub mod montecarlo;
 pub mod output;
 pub mod progress;
@@ -24,6 +25,7 @@ pub fn dispatch(cli: Cli) -> CliResult<()> {
         Some(Command::Simulate(a)) => simulate::simulate_command(&a),
         Some(Command::Eval(a)) => eval::eval_command(&a),
         Some(Command::Montecarlo(a)) => montecarlo::montecarlo_command(&a),
+        Some(Command::Fly(a)) => fly::fly_command(&a),
     }
 }
 

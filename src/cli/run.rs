@@ -70,12 +70,13 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
             }
         },
     };
-    create_dir(&args.out)?;
-
+    // Before anything is written, so a bad endpoint leaves no output folder behind.
     let mut bridge = match &args.mavlink.mavlink {
         Some(endpoint) => Some(open_bridge(endpoint, &args.mavlink)?),
         None => None,
     };
+    create_dir(&args.out)?;
+
     let mut gyro = GyroCursor::new(&input.records);
     let bar = progress::bar("running ", input.records.len() as u64);
     let result = run_with_hooks(

@@ -16,7 +16,7 @@ pub mod imu;
 mod jet;
 mod polynomial;
 pub mod radar;
-mod rng;
+pub(crate) mod rng;
 pub mod scenario;
 pub mod simulation;
 pub mod world;

@@ -107,11 +107,17 @@ def listen(sock, packets, stop):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--rio", default="target/debug/rio")
-    ap.add_argument("--keep", help="keep the temporary folders here")
+    ap.add_argument("--keep", help="write the flight and the run here and keep them")
     args = ap.parse_args()
+    if args.keep:
+        os.makedirs(args.keep, exist_ok=True)
+        check_bridge(args, args.keep)
+    else:
+        with tempfile.TemporaryDirectory(prefix="rio-mavlink-") as work:
+            check_bridge(args, work)
 
-    work = args.keep or tempfile.mkdtemp(prefix="rio-mavlink-")
-    os.makedirs(work, exist_ok=True)
+
+def check_bridge(args, work):
     flight, run_out = os.path.join(work, "flight"), os.path.join(work, "run")
     cfg = os.path.join(work, "short.toml")
     with open(cfg, "w") as f:
@@ -162,6 +168,17 @@ def main():
     def check(ok, what):
         if not ok:
             failures.append(what)
+
+    # Bad options are usage errors (exit 2) that name what is wrong, before anything runs.
+    for bad, needle in (
+        (["--mavlink", "tcp:127.0.0.1:5760"], "unsupported transport 'tcp'"),
+        (["--mavlink", "udp:127.0.0.1"], "expected udp:HOST:PORT"),
+        (["--mavlink", "udp:127.0.0.1:99999"], "the port '99999'"),
+        (["--mavlink", f"udp:127.0.0.1:{port}", "--mavlink-rate", "0"], "'0' is not a rate"),
+        (["--mavlink-pace", "fast"], "--mavlink"),
+    ):
+        r = subprocess.run([args.rio, "run", flight, "--out", run_out + "-bad"] + bad, capture_output=True, text=True)
+        check(r.returncode == 2 and needle in r.stderr, f"{bad}: exit {r.returncode}, stderr {r.stderr.strip()!r}")
 
     check(errors == 0, f"{errors} of {len(packets)} datagrams did not decode")
     check(len(odometry) > 100, f"only {len(odometry)} ODOMETRY messages")

@@ -1,0 +1,186 @@
+//! The mission as the vehicle flies it: the default pattern's waypoints
+//! ([`MissionConfig::waypoints`]: start, take-off, the pattern twice), a landing approach
+//! back above the start, and a descent until the ground stops it. Between waypoints the
+//! setpoint follows the same smooth septic segments as the open-loop simulator
+//! ([`FlatTrajectory`]), so every step between waypoints is flyable.
+
+use super::controller::Setpoint;
+use crate::sim::scenario::{MAX_HORIZONTAL_STEP_M, MAX_VERTICAL_STEP_M};
+use crate::sim::{FlatTrajectory, MissionConfig, SegmentTiming, Waypoint};
+use sensors::trajectory::Trajectory;
+use serde::{Deserialize, Serialize};
+
+/// How the mission ends.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LandingConfig {
+    /// Height of the last waypoint above the start, from where the vehicle descends, m.
+    pub approach_height_m: f64,
+    /// Descent speed of the landing, m/s.
+    pub descent_speed_m_s: f64,
+    /// Landed once the thrust asked for stays below this share of the weight (the ground
+    /// carries the rest) for `detect_s`.
+    pub landed_thrust_share: f64,
+    pub detect_s: f64,
+    /// The mission fails if it has not landed this long after the descent began, s.
+    pub timeout_s: f64,
+    /// On the ground, disarmed, before the recording ends, s.
+    pub settle_s: f64,
+}
+
+impl Default for LandingConfig {
+    fn default() -> Self {
+        LandingConfig {
+            approach_height_m: 0.3,
+            descent_speed_m_s: 0.25,
+            landed_thrust_share: 0.6,
+            detect_s: 0.3,
+            timeout_s: 10.0,
+            settle_s: 2.0,
+        }
+    }
+}
+
+impl LandingConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.approach_height_m > 0.0 && self.approach_height_m <= MAX_VERTICAL_STEP_M) {
+            return Err(format!("landing: approach_height_m must be in (0, {MAX_VERTICAL_STEP_M}]"));
+        }
+        if !(self.descent_speed_m_s > 0.0 && self.descent_speed_m_s <= 1.0) {
+            return Err("landing: descent_speed_m_s must be in (0, 1]".into());
+        }
+        if !(self.landed_thrust_share > 0.0 && self.landed_thrust_share < 1.0) {
+            return Err("landing: landed_thrust_share must be in (0, 1)".into());
+        }
+        let times = [self.detect_s, self.timeout_s, self.settle_s];
+        if !times.iter().all(|t| t.is_finite() && *t >= 0.0) || self.timeout_s <= self.detect_s {
+            return Err("landing: times must be non-negative and timeout_s longer than detect_s".into());
+        }
+        Ok(())
+    }
+}
+
+/// The phase the mission is in at a time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// On the ground before take-off, motors off then idle.
+    Ground,
+    /// Following the waypoints (take-off included).
+    Flying,
+    /// Descending from the approach point until landed.
+    Landing,
+}
+
+/// The waypoints and their smooth setpoint trajectory.
+#[derive(Clone, Debug)]
+pub struct Mission {
+    pub waypoints: Vec<Waypoint>,
+    pub trajectory: FlatTrajectory,
+    pub landing: LandingConfig,
+}
+
+/// Segment timing of the flight (the open-loop simulator's).
+fn timing(cruise_speed: f64) -> SegmentTiming {
+    SegmentTiming {
+        cruise_speed,
+        yaw_rate: 0.5,
+        min_segment: 0.3,
+        ramp_acceleration: 0.15,
+        stop_turn: 35f64.to_radians(),
+    }
+}
+
+/// Checks the paper's limits between consecutive waypoints (section V-B).
+pub fn check_spacing(waypoints: &[Waypoint]) -> Result<(), String> {
+    for (i, w) in waypoints.windows(2).enumerate() {
+        let d = w[1].position - w[0].position;
+        if d.xy().norm() > MAX_HORIZONTAL_STEP_M + 1e-9 || d.z.abs() > MAX_VERTICAL_STEP_M + 1e-9 {
+            return Err(format!(
+                "waypoints {i} -> {}: step of {:.3} m horizontally, {:.3} m vertically (limits {MAX_HORIZONTAL_STEP_M} m, {MAX_VERTICAL_STEP_M} m)",
+                i + 1,
+                d.xy().norm(),
+                d.z.abs()
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl Mission {
+    /// The default pattern of `cfg` (flown `cfg.laps` times), then the landing approach.
+    pub fn new(cfg: &MissionConfig, landing: &LandingConfig) -> Result<Self, String> {
+        cfg.validate()?;
+        landing.validate()?;
+        let mut waypoints = cfg.waypoints();
+        let last = *waypoints.last().ok_or("mission: no waypoints")?;
+        let start = waypoints[0];
+        // Back above the start (the pattern ends there), down to the approach height.
+        let mut approach = start;
+        approach.position.z += landing.approach_height_m;
+        approach.yaw = last.yaw;
+        if (approach.position - last.position).norm() > 1e-9 {
+            waypoints.push(approach);
+        }
+        check_spacing(&waypoints)?;
+        let trajectory = FlatTrajectory::through(&waypoints, cfg.rest_s, &timing(cfg.cruise_speed_m_s))?;
+        Ok(Mission { waypoints, trajectory, landing: landing.clone() })
+    }
+
+    /// When the vehicle leaves the ground, s.
+    pub fn takeoff_time(&self) -> f64 {
+        self.trajectory.departure_time()
+    }
+
+    /// When the descent begins, s.
+    pub fn landing_time(&self) -> f64 {
+        self.trajectory.arrival_time()
+    }
+
+    /// Latest end of the recording: the landing timed out, s.
+    pub fn deadline(&self) -> f64 {
+        self.landing_time() + self.landing.timeout_s + self.landing.settle_s
+    }
+
+    pub fn phase(&self, t: f64) -> Phase {
+        if t < self.takeoff_time() {
+            Phase::Ground
+        } else if t < self.landing_time() {
+            Phase::Flying
+        } else {
+            Phase::Landing
+        }
+    }
+
+    /// The setpoint at `t`: the trajectory until the approach point, then a steady descent
+    /// through the ground (the ground stops the vehicle; the landing detector disarms it).
+    pub fn setpoint(&self, t: f64) -> Setpoint {
+        let k = self.trajectory.kinematics(t.min(self.landing_time()));
+        let (_, _, yaw) = k.q.euler_angles();
+        let yaw = unwrap_near(yaw, self.waypoint_yaw_near(t));
+        // Yaw rate about world z from the body rate: d(yaw)/dt = (R w)_z / cos-free for small tilt.
+        let yaw_rate = (k.q * k.w).z;
+        let mut sp = Setpoint { p: k.p, v: k.v, a: k.a, yaw, yaw_rate };
+        if t > self.landing_time() {
+            let down = self.landing.descent_speed_m_s;
+            sp.p.z -= down * (t - self.landing_time());
+            sp.v = nalgebra::Vector3::new(0.0, 0.0, -down);
+            sp.a = nalgebra::Vector3::zeros();
+            sp.yaw_rate = 0.0;
+        }
+        sp
+    }
+
+    /// The yaw of the waypoint segment around `t` (to unwrap the attitude's yaw).
+    fn waypoint_yaw_near(&self, t: f64) -> f64 {
+        let i = ((t - self.takeoff_time()).max(0.0) / (self.landing_time() - self.takeoff_time()).max(1e-9)
+            * (self.waypoints.len() - 1) as f64) as usize;
+        self.waypoints[i.min(self.waypoints.len() - 1)].yaw
+    }
+}
+
+/// `angle` plus a multiple of 2 pi, nearest `reference`.
+fn unwrap_near(angle: f64, reference: f64) -> f64 {
+    use std::f64::consts::TAU;
+    angle + TAU * ((reference - angle) / TAU).round()
+}

@@ -1,0 +1,139 @@
+//! The one place the closed loop talks to the estimator: initialisation at rest on the
+//! ground, IMU and scans in, the state at the newest IMU time out.
+//!
+//! Scans reach the estimator late (faults.rs), so the filter runs `max_scan_delay_s`
+//! behind the newest IMU sample and fuses each scan at its own time; the controller gets
+//! the filter state predicted forward through the buffered IMU samples (strapdown).
+
+use eskf::Time;
+use nalgebra::{UnitQuaternion, Vector3};
+use rio::{RioConfig, RioEstimator};
+use sensors::imu::{init_from_rest, ImuNoise, ImuState, RestInitConfig, IDX_THETA};
+use sensors::{Extrinsics, ImuSample, RadarScan};
+use std::collections::VecDeque;
+
+/// Yaw accuracy of the known start heading, rad.
+const START_YAW_SIGMA: f64 = 0.01;
+
+/// What the controller gets: the estimate at the newest IMU time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StateEstimate {
+    pub t: Time,
+    pub state: ImuState,
+    /// Body rate with the gyro bias removed, rad/s.
+    pub angular_velocity: Vector3<f64>,
+}
+
+/// The estimator behind a fusion horizon.
+pub struct Observer {
+    core: RioEstimator,
+    buffer: VecDeque<ImuSample>,
+    delay_ns: i64,
+    newest: ImuSample,
+    latest: ImuState,
+    /// The IMU sample the filter's state refers to.
+    filter_sample: ImuSample,
+    too_late: usize,
+    scans_fused: usize,
+}
+
+impl Observer {
+    /// Starts from IMU samples at rest on the ground: roll, pitch and biases from the rest
+    /// period (as `rio run` does), position and yaw from the known start pose.
+    pub fn from_rest(
+        config: &RioConfig,
+        rest: &[ImuSample],
+        start_position: Vector3<f64>,
+        start_yaw: f64,
+        extrinsics: &Extrinsics,
+        max_scan_delay_s: f64,
+    ) -> eskf::Result<Self> {
+        if !(max_scan_delay_s.is_finite() && (0.0..=10.0).contains(&max_scan_delay_s)) {
+            return Err(eskf::FilterError::model("fly", "max_scan_delay_s must be in [0, 10] s"));
+        }
+        let (mut init, period) = init_from_rest(rest, &ImuNoise::default(), &RestInitConfig::default())
+            .or_else(|_| init_from_rest(rest, &config.imu, &RestInitConfig::default()))
+            .map_err(|e| eskf::FilterError::model("initialisation", e.to_string()))?;
+        let (roll, pitch, _) = init.state.q.euler_angles();
+        init.state.q = UnitQuaternion::from_euler_angles(roll, pitch, start_yaw);
+        init.state.p = start_position;
+        let yaw_row = IDX_THETA + 2;
+        for k in 0..15 {
+            init.covariance[(yaw_row, k)] = 0.0;
+            init.covariance[(k, yaw_row)] = 0.0;
+        }
+        init.covariance[(yaw_row, yaw_row)] = START_YAW_SIGMA * START_YAW_SIGMA;
+        let first = ImuSample { t: init.t, ..rest[period.last] };
+        let core = RioEstimator::new(config.clone(), &init, first, extrinsics)?;
+        Ok(Observer {
+            latest: core.imu_state(),
+            core,
+            buffer: VecDeque::new(),
+            delay_ns: (max_scan_delay_s * 1e9).round() as i64,
+            newest: first,
+            filter_sample: first,
+            too_late: 0,
+            scans_fused: 0,
+        })
+    }
+
+    /// The time the estimate starts at.
+    pub fn start_time(&self) -> Time {
+        self.filter_sample.t
+    }
+
+    /// Takes one IMU sample (later than the previous one; others are skipped).
+    pub fn push_imu(&mut self, sample: ImuSample) -> eskf::Result<()> {
+        if sample.t <= self.newest.t {
+            return Ok(());
+        }
+        self.buffer.push_back(sample);
+        self.newest = sample;
+        let horizon = Time(sample.t.0 - self.delay_ns);
+        while self.buffer.front().is_some_and(|s| s.t <= horizon) {
+            let s = self.buffer.pop_front().expect("front exists");
+            self.scans_fused += self.core.push_imu(s)?.len();
+            self.filter_sample = s;
+        }
+        let mut state = self.core.imu_state();
+        let mut prev = self.filter_sample;
+        for s in &self.buffer {
+            state = sensors::imu::integrate(&state, &prev, s);
+            prev = *s;
+        }
+        self.latest = state;
+        Ok(())
+    }
+
+    /// Takes one scan; one older than the filter's time (later than the horizon) is
+    /// discarded and counted: fusing it at the wrong time would do more harm than good.
+    pub fn push_scan(&mut self, scan: RadarScan) {
+        if scan.t < self.core.time() {
+            self.too_late += 1;
+        } else {
+            self.core.push_scan(scan);
+        }
+    }
+
+    pub fn latest(&self) -> StateEstimate {
+        StateEstimate { t: self.newest.t, state: self.latest, angular_velocity: self.newest.gyro - self.latest.b_g }
+    }
+
+    /// Scans discarded for arriving after the horizon.
+    pub fn too_late(&self) -> usize {
+        self.too_late
+    }
+
+    /// Scans the filter has fused so far.
+    pub fn scans_fused(&self) -> usize {
+        self.scans_fused
+    }
+
+    pub fn extrinsics(&self) -> Extrinsics {
+        self.core.extrinsics()
+    }
+
+    pub fn take_warnings(&mut self) -> Vec<String> {
+        self.core.take_warnings()
+    }
+}
