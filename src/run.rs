@@ -2,7 +2,7 @@
 //! summary, the metrics and the plots need.
 
 use eskf::Time;
-use rio::{RioConfig, RioEstimator, ScanReport};
+use rio::{OnlineEstimator, RioConfig, ScanReport};
 use sensors::imu::{init_from_rest, init_from_state, ImuInit, ImuNoise, ImuState, InitSigmas, RestInitConfig};
 use sensors::{Extrinsics, ImuSample, Record, StampedPose};
 use std::time::Instant;
@@ -131,7 +131,9 @@ pub fn run_with_hooks(
 ) -> eskf::Result<RunOutput> {
     let began = Instant::now();
     let (init, first_imu) = initial_state(records, start, &config.imu)?;
-    let mut est = RioEstimator::new(config.clone(), &init, first_imu, extrinsics)?;
+    // The same streaming interface a flight stack uses (rio::online); with the default
+    // `[online] max_scan_delay_s = 0` its output is the filter's own state.
+    let mut est = OnlineEstimator::new(config.clone(), &init, first_imu, extrinsics)?;
     let mut out = RunOutput {
         estimates: Vec::new(),
         scans: Vec::new(),
@@ -148,15 +150,19 @@ pub fn run_with_hooks(
             Record::Imu(s) if s.t > first_imu.t => {
                 out.scans.extend(est.push_imu(*s)?);
                 out.imu_steps += 1;
-                let cov = est.imu_covariance();
+                let latest = est.latest();
+                if latest.t != s.t {
+                    continue; // the sample was skipped (the warning says why)
+                }
+                let cov = est.latest_covariance();
                 let sd = |i: usize| cov[(i, i)].max(0.0).sqrt();
                 let estimate = Estimate {
                     t: s.t,
-                    state: est.imu_state(),
+                    state: latest.state,
                     position_sigma: [sd(0), sd(1), sd(2)],
                     orientation_sigma: [sd(3), sd(4), sd(5)],
                     imu_variance: std::array::from_fn(|k| cov[(k, k)]),
-                    extrinsics: est.extrinsics(),
+                    extrinsics: est.filter().extrinsics(),
                 };
                 on_estimate(&estimate);
                 out.estimates.push(estimate);
@@ -165,8 +171,9 @@ pub fn run_with_hooks(
             _ => {}
         }
     }
+    out.scans.extend(est.flush()?);
     progress(records.len());
-    out.final_extrinsics = est.extrinsics();
+    out.final_extrinsics = est.filter().extrinsics();
     out.warnings = est.take_warnings();
     out.wall_s = began.elapsed().as_secs_f64();
     Ok(out)

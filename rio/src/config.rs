@@ -25,6 +25,7 @@ pub struct RioConfig {
     pub landmarks: LandmarkConfig,
     pub calibration: CalibrationConfig,
     pub updates: UpdateSwitches,
+    pub online: OnlineConfig,
 }
 
 impl Default for RioConfig {
@@ -41,6 +42,7 @@ impl Default for RioConfig {
             landmarks: LandmarkConfig::default(),
             calibration: CalibrationConfig::default(),
             updates: UpdateSwitches::default(),
+            online: OnlineConfig::default(),
         }
     }
 }
@@ -226,10 +228,44 @@ pub struct UpdateSwitches {
     pub doppler: bool,
     pub trails: bool,
     pub landmarks: bool,
+    /// How the Doppler velocities enter the filter. Default `bias-compensated`.
+    pub doppler_model: DopplerModel,
 }
 
 impl Default for UpdateSwitches {
     fn default() -> Self {
-        UpdateSwitches { doppler: true, trails: true, landmarks: true }
+        UpdateSwitches { doppler: true, trails: true, landmarks: true, doppler_model: DopplerModel::BiasCompensated }
+    }
+}
+
+/// The form of the Doppler update (docs/rio-models.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DopplerModel {
+    /// One row per point (the paper's eq. 7), each gated alone: biased towards zero
+    /// velocity in the directions the scan spans least when the directions are noisy.
+    PerPoint,
+    /// All points compressed into one 3D radar-velocity measurement with the
+    /// errors-in-variables bias of the noisy directions removed (models::EgoVelocity).
+    BiasCompensated,
+}
+
+/// Real-time behaviour of [`crate::OnlineEstimator`] (docs/flight-stack.md).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OnlineConfig {
+    /// How late a scan may arrive (after IMU samples newer than it) and still be fused at
+    /// its own time, s. The filter runs this far behind the newest IMU sample; the output
+    /// is predicted forward through the buffered samples. Default 0 (no lag: a late scan
+    /// is fused at the filter's time, with a warning).
+    pub max_scan_delay_s: f64,
+    /// Wall-time budget per scan, ms. A scan about to overrun it skips its trail updates,
+    /// then its landmark updates (the Doppler update always runs). Default: none.
+    pub scan_budget_ms: Option<f64>,
+}
+
+impl Default for OnlineConfig {
+    fn default() -> Self {
+        OnlineConfig { max_scan_delay_s: 0.0, scan_budget_ms: None }
     }
 }

@@ -9,8 +9,10 @@ pub mod doppler;
 pub mod estimator;
 pub mod matching;
 pub mod models;
+pub mod online;
 pub mod preprocess;
 pub mod trails;
 
 pub use config::{Ablation, RioConfig};
 pub use estimator::{RioEstimator, ScanReport};
+pub use online::{OnlineEstimator, Output};

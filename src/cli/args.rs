@@ -89,6 +89,10 @@ pub struct MontecarloArgs {
     /// replaced by each run's).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// Estimator settings, a TOML file of rio::RioConfig (as `rio run --config`); each
+    /// variant applies its ablation to them. Default: the built-in settings.
+    #[arg(long, value_name = "FILE")]
+    pub estimator_config: Option<PathBuf>,
     /// Output folder for montecarlo.json and montecarlo_nees.csv.
     #[arg(long, value_name = "DIR", default_value = DEFAULT_MONTECARLO_OUT)]
     pub out: PathBuf,

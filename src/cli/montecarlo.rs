@@ -28,8 +28,13 @@ pub fn montecarlo_command(args: &MontecarloArgs) -> CliResult<()> {
         sim.scenario = s.into();
     }
     sim.validate()?;
+    let estimator = match &args.estimator_config {
+        Some(path) => super::run::load_config(path)?,
+        None => rio::RioConfig::default(),
+    };
     let config = MonteCarloConfig {
         sim,
+        estimator,
         runs: args.runs as usize,
         seed_start: args.seed_start,
         variants: if args.ablations { ABLATIONS.to_vec() } else { vec![Ablation::Full] },

@@ -163,7 +163,7 @@ fn mavlink_line(bridge: &Bridge<UdpSink>, args: &MavlinkArgs) -> String {
     )
 }
 
-fn load_config(path: &Path) -> CliResult<RioConfig> {
+pub(super) fn load_config(path: &Path) -> CliResult<RioConfig> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::input(format!("{}: cannot read the estimator config: {e}", path.display())))?;
     RioConfig::from_toml(&text).map_err(|e| CliError::input(format!("{}: {e}", path.display())))

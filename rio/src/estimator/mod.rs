@@ -17,7 +17,7 @@
 mod report;
 mod scan;
 
-pub use report::{ScanReport, StageTimes, UpdateCounts};
+pub use report::{BudgetSkips, ScanReport, StageTimes, UpdateCounts};
 
 use crate::config::RioConfig;
 use crate::models::{Calibration, RadarExtrinsics};
@@ -55,6 +55,8 @@ pub struct RioEstimator {
     pending: VecDeque<RadarScan>,
     scan_index: u64,
     warnings: Vec<String>,
+    /// Smoothed wall time of the trail stage, s (the budget's look-ahead).
+    trail_stage_s: f64,
 }
 
 impl RioEstimator {
@@ -88,6 +90,7 @@ impl RioEstimator {
             pending: VecDeque::new(),
             scan_index: 0,
             warnings: Vec::new(),
+            trail_stage_s: 0.0,
         })
     }
 
@@ -98,6 +101,11 @@ impl RioEstimator {
     /// The time the state refers to.
     pub fn time(&self) -> Time {
         self.last_imu.t
+    }
+
+    /// The IMU sample the state was last propagated with (its time is the state's).
+    pub fn last_imu(&self) -> ImuSample {
+        self.last_imu
     }
 
     /// The nominal IMU state.

@@ -27,6 +27,15 @@ pub struct StageTimes {
     pub bookkeeping: f64,
 }
 
+/// What the processing budget (`[online] scan_budget_ms`) made a scan skip.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct BudgetSkips {
+    /// Landmark association and update (the landmarks are kept, not retired).
+    pub landmarks_skipped: bool,
+    /// Trail association, update and bookkeeping (the trails are kept as they were).
+    pub trails_skipped: bool,
+}
+
 /// The record of one radar scan.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct ScanReport {
@@ -48,6 +57,7 @@ pub struct ScanReport {
     pub promoted: usize,
     pub retired: usize,
     pub clones: usize,
+    pub budget: BudgetSkips,
     /// Wall time spent on the scan, seconds.
     pub processing_s: f64,
     /// The same, per stage.

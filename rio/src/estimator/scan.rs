@@ -1,13 +1,14 @@
 //! The per-scan pipeline of the estimator.
 
 use super::{LandmarkTrack, RioEstimator, ScanReport, UpdateCounts};
+use crate::config::DopplerModel;
 use crate::doppler::ransac::estimate_ego_velocity;
 use crate::doppler::unwrap::unwrap_points;
 use crate::matching::associate::{associate, UncertainPoint};
 use crate::models::doppler::radar_velocity;
 use crate::models::{
-    initialize_landmark, DopplerVelocity, LandmarkDistance, LandmarkObservation, PoseBlocks, TrailDistance,
-    TrailObservation,
+    initialize_landmark, DopplerVelocity, EgoVelocity, LandmarkDistance, LandmarkObservation, PoseBlocks,
+    TrailDistance, TrailObservation,
 };
 use crate::preprocess::filter_points;
 use eskf::{Result, UpdateReport};
@@ -67,11 +68,25 @@ impl RioEstimator {
             }
         };
         if let (true, Some(inliers)) = (cfg.updates.doppler, &static_points) {
-            let mut model =
-                DopplerVelocity::new(&self.imu, self.extrinsics, self.last_imu.gyro, inliers, cfg.radar.doppler_sigma)?;
-            model.probability = cfg.gating.doppler;
-            model.point_noise = Some(cfg.radar.point_noise());
-            report.doppler = counts(&self.filter.update(&model)?);
+            let (gyro, sigma, noise) = (self.last_imu.gyro, cfg.radar.doppler_sigma, cfg.radar.point_noise());
+            match cfg.updates.doppler_model {
+                DopplerModel::PerPoint => {
+                    let mut model = DopplerVelocity::new(&self.imu, self.extrinsics, gyro, inliers, sigma)?;
+                    model.probability = cfg.gating.doppler;
+                    model.point_noise = Some(noise);
+                    report.doppler = counts(&self.filter.update(&model)?);
+                }
+                DopplerModel::BiasCompensated => {
+                    let state = self.filter.state();
+                    match EgoVelocity::from_points(state, &self.imu, self.extrinsics, gyro, inliers, sigma, &noise) {
+                        Ok((mut model, _)) => {
+                            model.probability = cfg.gating.doppler;
+                            report.doppler = counts(&self.filter.update(&model)?);
+                        }
+                        Err(e) => report.warnings.push(format!("no Doppler update: {e}")),
+                    }
+                }
+            }
         }
 
         stage(&mut stages.doppler);
@@ -88,8 +103,14 @@ impl RioEstimator {
         let prediction_cov = Matrix3::identity() * cfg.trails.prediction_sigma.powi(2);
         let current = PoseBlocks::of_imu(&self.imu);
 
+        // The processing budget (docs/flight-stack.md): past it, skip what costs most per
+        // unit of information first, the trails, then the landmarks; both are frozen, not lost.
+        let budget = cfg.online.scan_budget_ms.map(|ms| ms * 1e-3);
+        let over = |predicted: f64| budget.is_some_and(|b| started.elapsed().as_secs_f64() + predicted > b);
+        report.budget.landmarks_skipped = over(0.0);
+
         // Landmarks: predict (eq. 6), associate, update.
-        if cfg.updates.landmarks && !self.landmarks.is_empty() {
+        if cfg.updates.landmarks && !report.budget.landmarks_skipped && !self.landmarks.is_empty() {
             let ids = self.landmarks.ids();
             let mut predictions = Vec::with_capacity(ids.len());
             for id in &ids {
@@ -121,6 +142,11 @@ impl RioEstimator {
         }
 
         stage(&mut stages.landmarks);
+
+        report.budget.trails_skipped = report.budget.landmarks_skipped || over(self.trail_stage_s);
+        if report.budget.trails_skipped {
+            return self.finish_scan(report, stages, started, lap);
+        }
 
         // Trails: predict each trail's newest point through its clone (eq. 5), associate
         // the remaining detections, update with the ranges, then grow, end and start trails.
@@ -161,18 +187,30 @@ impl RioEstimator {
         self.trails.advance(&matches, unmatched, clone_seq, oldest_live);
 
         stage(&mut stages.trails);
+        // What the trail stage costs, smoothed, for the budget's look-ahead.
+        self.trail_stage_s = 0.8 * self.trail_stage_s + 0.2 * stages.trails;
 
         if cfg.updates.landmarks {
             report.promoted = self.promote_trails(cfg.trails.promote_after, &noise)?;
         }
         let (now, max_unseen) = (self.scan_index, cfg.landmarks.max_unseen_scans);
         report.retired = self.landmarks.retain(&mut self.filter, |_, t| now - t.last_seen <= max_unseen)?;
+        self.finish_scan(report, stages, started, lap)
+    }
 
+    /// The counts, the health check and the timings that close every scan.
+    fn finish_scan(
+        &mut self,
+        mut report: ScanReport,
+        mut stages: crate::estimator::StageTimes,
+        started: Instant,
+        lap: Instant,
+    ) -> Result<ScanReport> {
         report.active_trails = self.trails.len();
         report.landmarks = self.landmarks.len();
         report.clones = self.clones.len();
         self.check_health(&mut report)?;
-        stage(&mut stages.bookkeeping);
+        stages.bookkeeping = lap.elapsed().as_secs_f64();
         report.stages = stages;
         report.processing_s = started.elapsed().as_secs_f64();
         Ok(report)

@@ -6,6 +6,7 @@
 //! |---|---|
 //! | [`extrinsics`] | the radar-to-IMU calibration blocks `T_IR`, estimated or fixed |
 //! | [`doppler`] | Doppler velocity of each current point (eq. 7) |
+//! | [`ego_velocity`] | the same points as one bias-compensated radar-velocity measurement |
 //! | [`trail_distance`] | range of a past trail point seen from the current pose (eqs. 3, 5) |
 //! | [`landmark_distance`] | range of a persistent landmark (eqs. 4, 6) |
 //! | [`landmark_init`] | a landmark's world position, Jacobians and noise from one detection |
@@ -14,12 +15,14 @@
 //! range/azimuth/elevation sigmas, and the guard against degenerate (zero-range) points.
 
 pub mod doppler;
+pub mod ego_velocity;
 pub mod extrinsics;
 pub mod landmark_distance;
 pub mod landmark_init;
 pub mod trail_distance;
 
 pub use doppler::{DopplerPoint, DopplerVelocity};
+pub use ego_velocity::{Compensation, EgoVelocity};
 pub use extrinsics::{Calibration, RadarExtrinsics};
 pub use landmark_distance::{LandmarkDistance, LandmarkObservation};
 pub use landmark_init::{initialize_landmark, LandmarkInit};

@@ -1,0 +1,164 @@
+//! The bias-compensated ego-velocity model: Jacobians over random states, noise-free
+//! exactness, and, over many simulated AWR1843-like scans with noisy directions, that it
+//! removes the errors-in-variables attenuation the plain least squares has and that its
+//! covariance matches the scatter of its estimates.
+
+mod models_support;
+
+use eskf::strategies::{vector3, FilterSpec};
+use eskf::{check_jacobians, Filter, FilterError, MeasurementModel};
+use models_support::*;
+use nalgebra::{Matrix3, Vector3};
+use proptest::prelude::*;
+use rio::models::{Calibration, EgoVelocity, PointNoise, RadarExtrinsics, SphericalSigmas};
+use sensors::imu::ImuBlocks;
+use sensors::trajectory::GaussianRng;
+use sensors::RadarPoint;
+
+fn points(positions: &[Vector3<f64>], dopplers: &[f64]) -> Vec<RadarPoint> {
+    positions.iter().zip(dopplers).map(|(p, d)| RadarPoint { position: *p, doppler: *d, intensity: None }).collect()
+}
+
+/// The AWR1843 defaults of the simulator and the estimator: 4 cm, 1.5°, 3°.
+fn awr_noise() -> PointNoise {
+    PointNoise::Spherical(SphericalSigmas { range: 0.04, azimuth: 1.5f64.to_radians(), elevation: 3.0f64.to_radians() })
+}
+
+#[test]
+fn jacobians_over_random_states() {
+    let strategy = (
+        scenario(FilterSpec::default()),
+        proptest::collection::vec((radar_point(), -5.0..5.0f64), 3..10),
+        vector3(2.0),
+    );
+    let worst = check_all(strategy, |(s, pts, gyro)| {
+        let (pos, dop): (Vec<_>, Vec<_>) = pts.into_iter().unzip();
+        let built =
+            EgoVelocity::from_points(s.state(), &s.imu, s.extrinsics, gyro, &points(&pos, &dop), 0.1, &awr_noise());
+        // Random points may not span three directions: that is an error, not a NaN.
+        let Ok((model, _)) = built else { return Ok(None) };
+        prop_assert!(model.covariance.iter().all(|c| c.is_finite()));
+        let report = check_jacobians(&model, s.state(), &options());
+        prop_assert!(report.is_ok(), "{}", report.unwrap_err());
+        Ok(Some(report.unwrap()))
+    });
+    eprintln!("ego-velocity: largest Jacobian discrepancy {worst:.2e}");
+}
+
+/// A level IMU with the paper's radar mounting, moving at `velocity` (world frame).
+fn level_filter(velocity: Vector3<f64>) -> (Filter, ImuBlocks, RadarExtrinsics) {
+    let mut f = Filter::new();
+    let imu = ImuBlocks {
+        position: f.add_block("position", Vector3::zeros(), &[0.1; 3]).unwrap(),
+        orientation: f.add_block("orientation", eskf::So3::identity(), &[0.01; 3]).unwrap(),
+        velocity: f.add_block("velocity", velocity, &[0.5; 3]).unwrap(),
+        accel_bias: f.add_block("accel_bias", Vector3::zeros(), &[0.1; 3]).unwrap(),
+        gyro_bias: f.add_block("gyro_bias", Vector3::zeros(), &[0.01; 3]).unwrap(),
+    };
+    let extrinsics = RadarExtrinsics::add_to(&mut f, &paper_extrinsics(), Calibration::Fixed).unwrap();
+    (f, imu, extrinsics)
+}
+
+/// The radar velocity (radar frame) of the level IMU moving at `v_w` without rotation.
+fn radar_velocity_of(v_w: &Vector3<f64>) -> Vector3<f64> {
+    paper_extrinsics().rotation.inverse() * v_w
+}
+
+#[test]
+fn noise_free_points_measure_the_radar_velocity_exactly() {
+    let v_w = Vector3::new(0.8, -0.3, 0.2);
+    let (f, imu, ext) = level_filter(v_w);
+    let v_r = radar_velocity_of(&v_w);
+    let mut rng = GaussianRng::new(7);
+    let positions: Vec<Vector3<f64>> = (0..40)
+        .map(|_| spherical(0.5 + 9.0 * rng.uniform(), (rng.uniform() - 0.5) * 2.0, (rng.uniform() - 0.5) * 0.5))
+        .collect();
+    let dopplers: Vec<f64> = positions.iter().map(|p| -p.normalize().dot(&v_r)).collect();
+    // Without direction noise there is nothing to compensate: z is the exact v_R.
+    let exact = PointNoise::Isotropic { sigma: 0.0 };
+    let (model, comp) =
+        EgoVelocity::from_points(f.state(), &imu, ext, Vector3::zeros(), &points(&positions, &dopplers), 0.04, &exact)
+            .unwrap();
+    assert!((model.measured - v_r).norm() < 1e-12, "{} vs {v_r}", model.measured);
+    assert!((comp.uncompensated - v_r).norm() < 1e-12);
+    let lin = model.linearize(f.state()).unwrap();
+    assert!(lin.residual.amax() < 1e-12, "residual {}", lin.residual);
+}
+
+/// One simulated scan: `n` static points spread over the AWR1843 field of view (±60°
+/// azimuth, ±15° elevation, 0.5–8 m), their measured directions corrupted in azimuth and
+/// elevation and their Dopplers by 0.04 m/s.
+fn noisy_scan(rng: &mut GaussianRng, v_r: &Vector3<f64>, n: usize) -> Vec<RadarPoint> {
+    (0..n)
+        .map(|_| {
+            let (range, az, el) = (
+                0.5 + 7.5 * rng.uniform(),
+                (rng.uniform() - 0.5) * 120f64.to_radians(),
+                (rng.uniform() - 0.5) * 30f64.to_radians(),
+            );
+            let doppler = -spherical(1.0, az, el).dot(v_r) + 0.04 * rng.normal();
+            let measured = spherical(
+                range + 0.04 * rng.normal(),
+                az + 1.5f64.to_radians() * rng.normal(),
+                el + 3.0f64.to_radians() * rng.normal(),
+            );
+            RadarPoint { position: measured, doppler, intensity: None }
+        })
+        .collect()
+}
+
+#[test]
+fn compensation_removes_the_errors_in_variables_bias() {
+    // Flying forward and down: the radar (pitched 45° down) sees this velocity partly
+    // across its narrow elevation span, where noisy directions attenuate the estimate.
+    let v_w = Vector3::new(1.0, 0.2, -0.5);
+    let (f, imu, ext) = level_filter(v_w);
+    let v_r = radar_velocity_of(&v_w);
+    let mut rng = GaussianRng::new(11);
+    let trials = 2000;
+    let (mut mean_plain, mut mean_comp) = (Vector3::zeros(), Vector3::zeros());
+    let mut errors = Vec::with_capacity(trials);
+    let mut nees = 0.0;
+    for _ in 0..trials {
+        let scan = noisy_scan(&mut rng, &v_r, 40);
+        let (model, comp) =
+            EgoVelocity::from_points(f.state(), &imu, ext, Vector3::zeros(), &scan, 0.04, &awr_noise()).unwrap();
+        mean_plain += comp.uncompensated / trials as f64;
+        mean_comp += model.measured / trials as f64;
+        let e = model.measured - v_r;
+        nees += (e.transpose() * model.covariance.try_inverse().unwrap() * e)[(0, 0)] / trials as f64;
+        errors.push(e);
+    }
+    // The bias in the radar frame's elevation axis (z) is what the compensation is for.
+    let plain_bias = mean_plain - v_r;
+    let comp_bias = mean_comp - v_r;
+    eprintln!("v_R {v_r:?}\nplain bias {plain_bias:?}\ncompensated bias {comp_bias:?}\nNEES {nees:.3}");
+    assert!(plain_bias.norm() > 0.02, "the plain least squares is biased: {plain_bias:?}");
+    assert!(comp_bias.norm() < 0.4 * plain_bias.norm(), "compensated {comp_bias:?} vs plain {plain_bias:?}");
+    // The stated covariance matches the scatter: the average NEES of a 3-vector is 3
+    // (2000 trials: its standard error is about 0.055).
+    assert!((2.6..3.5).contains(&nees), "average NEES {nees}");
+    let scatter: Matrix3<f64> = errors.iter().map(|e| e * e.transpose()).sum::<Matrix3<f64>>() / trials as f64;
+    assert!(scatter.trace() > 0.0);
+}
+
+#[test]
+fn too_few_or_degenerate_points_are_errors() {
+    let (f, imu, ext) = level_filter(Vector3::x());
+    let two = points(&[Vector3::new(2.0, 0.0, 0.0), Vector3::new(2.0, 1.0, 0.0)], &[0.1, 0.2]);
+    let e = EgoVelocity::from_points(f.state(), &imu, ext, Vector3::zeros(), &two, 0.04, &awr_noise()).unwrap_err();
+    assert!(matches!(e, FilterError::Model { .. }) && e.to_string().contains("at least 3"), "{e}");
+    // Four points in one direction span one dimension only.
+    let line: Vec<Vector3<f64>> = (1..=4).map(|k| Vector3::new(k as f64, 0.0, 0.0)).collect();
+    let same = points(&line, &[0.1; 4]);
+    let e = EgoVelocity::from_points(f.state(), &imu, ext, Vector3::zeros(), &same, 0.04, &awr_noise()).unwrap_err();
+    assert!(e.to_string().contains("span"), "{e}");
+    let nan = points(
+        &[Vector3::new(2.0, 0.0, 0.0), Vector3::new(2.0, 1.0, 0.0), Vector3::new(f64::NAN, 0.0, 1.0)],
+        &[0.0; 3],
+    );
+    assert!(EgoVelocity::from_points(f.state(), &imu, ext, Vector3::zeros(), &nan, 0.04, &awr_noise()).is_err());
+    let fine =
+        points(&[Vector3::new(2.0, 0.0, 0.0), Vector3::new(2.0, 1.0, 0.0), Vector3::new(2.0, 0.0, 1.0)], &[0.0; 3]);
+    assert!(EgoVelocity::from_points(f.state(), &imu, ext, Vector3::zeros(), &fine, 0.0, &awr_noise()).is_err());
+}
