@@ -324,6 +324,45 @@ mod tests {
         assert_eq!(quality(&[0.01; 3], false), -1);
     }
 
+    #[test]
+    fn an_estimate_becomes_an_odometry() {
+        use sensors::imu::ImuState;
+        // Facing north (yaw +90° about z up), 2 m up, flying north at 1 m/s, turning left.
+        let e = Estimate {
+            t: eskf::Time(1_500_000_000),
+            state: ImuState {
+                p: Vector3::new(1.0, 2.0, 3.0),
+                q: UnitQuaternion::from_euler_angles(0.0, 0.0, FRAC_PI_2),
+                v: Vector3::new(0.0, 1.0, 0.0),
+                b_a: Vector3::zeros(),
+                b_g: Vector3::new(0.0, 0.0, 0.05),
+            },
+            position_sigma: [0.1; 3],
+            orientation_sigma: [0.01; 3],
+            imu_variance: [0.01, 0.04, 0.09, 1e-4, 2e-4, 3e-4, 0.25, 0.5, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            extrinsics: sensors::Extrinsics::default(),
+        };
+        let o = to_odometry(&e, Some(Vector3::new(0.0, 0.0, 0.25)), MavFrameChoice::LocalFrd);
+        assert_eq!(o.time_usec, 1_500_000);
+        assert_eq!((o.frame_id, o.child_frame_id, o.estimator_type), (20, 12, 3));
+        assert_eq!(o.position, [2.0, 1.0, -3.0]);
+        // Facing north in NED: the identity.
+        assert!((o.q[0] - 1.0).abs() < 1e-7 && o.q[1..].iter().all(|c| c.abs() < 1e-7), "{:?}", o.q);
+        assert!((o.velocity[0] - 1.0).abs() < 1e-7 && o.velocity[1].abs() < 1e-7 && o.velocity[2].abs() < 1e-7);
+        // 0.25 rad/s measured, 0.05 of it bias, left turn: yawspeed -0.2 in FRD.
+        assert!((o.angular_rate[2] + 0.2).abs() < 1e-7 && o.angular_rate[0] == 0.0);
+        assert_eq!(
+            [o.pose_covariance[0], o.pose_covariance[6], o.pose_covariance[11], o.pose_covariance[20]],
+            [0.04, 0.01, 0.09, 3e-4]
+        );
+        // σ = √0.14 = 0.374 m: 100 / (1 + 3.74) = 21 %.
+        assert_eq!(o.quality, 21);
+        assert_eq!(o.reset_counter, 0);
+        let o = to_odometry(&e, None, MavFrameChoice::LocalNed);
+        assert_eq!(o.frame_id, 1);
+        assert!(o.angular_rate.iter().all(|w| w.is_nan()), "no gyro sample: rates unknown");
+    }
+
     proptest! {
         #[test]
         fn round_trips(

@@ -194,7 +194,7 @@ def check_bridge(args, work):
     traj = read_tum(os.path.join(run_out, "trajectory.tum"))
     states = read_csv(os.path.join(run_out, "states.csv"))
     imu = read_csv(os.path.join(flight, "imu.csv"))
-    max_dp = max_dq = max_dv = max_dw = max_dvar = 0.0
+    max_dp = max_dq = max_dv = max_dw = max_dvar = max_dvcov = 0.0
     for m, _ in odometry:
         check(m.frame_id == LOCAL_FRD and m.child_frame_id == BODY_FRD, f"frames {m.frame_id}/{m.child_frame_id}")
         check(m.estimator_type == VIO, "estimator_type")
@@ -224,7 +224,18 @@ def check_bridge(args, work):
         got = [m.pose_covariance[i] for i in (0, 6, 11, 15, 18, 20)]
         max_dvar = max(max_dvar, max(abs(a - b) / max(abs(a), 1e-30) for a, b in zip(want, got)))
         check(all(math.isnan(m.velocity_covariance[i]) for i in (15, 18, 20)), "angular-rate covariance not NaN")
-        check(all(math.isfinite(m.velocity_covariance[i]) for i in (0, 6, 11)), "velocity covariance not finite")
+        # Velocity covariance in body FRD: R_IF (R_WI^T S_v R_WI + [v_I]x S_theta [v_I]x^T) R_IF.
+        r = quat_to_matrix(*q_wi)
+        v_i = matvec(transpose(r), v_w)
+        sx = [[0, -v_i[2], v_i[1]], [v_i[2], 0, -v_i[0]], [-v_i[1], v_i[0], 0]]
+        s_v = [[float(st[f"var_v{a}"]) if i == j else 0.0 for j in range(3)] for i, a in enumerate("xyz")]
+        s_t = [[float(st[f"var_theta_{a}"]) if i == j else 0.0 for j in range(3)] for i, a in enumerate("xyz")]
+        c_i = [[a + b for a, b in zip(ra, rb)] for ra, rb in zip(
+            matmul(matmul(transpose(r), s_v), r), matmul(matmul(sx, s_t), transpose(sx)))]
+        c_f = matmul(matmul(R_FLU_FRD, c_i), R_FLU_FRD)
+        scale = max(c_f[0][0], c_f[1][1], c_f[2][2])
+        for (i, j), k in (((0, 0), 0), ((0, 1), 1), ((0, 2), 2), ((1, 1), 6), ((1, 2), 7), ((2, 2), 11)):
+            max_dvcov = max(max_dvcov, abs(c_f[i][j] - m.velocity_covariance[k]) / scale)
 
     times = [m.time_usec for m, _ in odometry]
     gaps = [b - a for a, b in zip(times, times[1:])]
@@ -241,13 +252,14 @@ def check_bridge(args, work):
     check(max_dv < 1e-5, f"velocity differs by {max_dv:.3g} m/s")
     check(max_dw < 1e-5, f"angular rate differs by {max_dw:.3g} rad/s")
     check(max_dvar < 1e-6, f"pose variance differs by {max_dvar:.3g} (relative)")
+    check(max_dvcov < 1e-6, f"velocity covariance differs by {max_dvcov:.3g} (relative to its largest variance)")
 
     print(f"datagrams {len(packets)}, decoded {len(decoded)} ({errors} errors): "
           f"{len(odometry)} ODOMETRY, {len(heartbeats)} HEARTBEAT")
     print(f"ODOMETRY rate {rate:.2f} Hz of recording time over {span_s:.2f} s; packet bytes {sizes}; "
           f"run + send {wall:.2f} s wall")
     print(f"max differences: position {max_dp:.2e} m, orientation {max_dq:.2e} rad, velocity {max_dv:.2e} m/s, "
-          f"rate {max_dw:.2e} rad/s, pose variance {max_dvar:.2e} relative")
+          f"rate {max_dw:.2e} rad/s, pose variance {max_dvar:.2e} relative, velocity covariance {max_dvcov:.2e} relative")
     if failures:
         uniq = list(dict.fromkeys(failures))
         sys.exit("FAILED:\n  " + "\n  ".join(uniq[:20]))
