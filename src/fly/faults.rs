@@ -157,7 +157,7 @@ mod tests {
         let mean = iv.iter().sum::<f64>() / n as f64;
         let sd = (iv.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
         assert!((mean - 0.005).abs() < 2e-5 && (sd / 0.005 - 0.1).abs() < 0.01, "mean {mean}, sd {sd}");
-        assert!(iv.iter().all(|x| *x > 0.0035 && *x < 0.0065));
+        assert!(iv.iter().all(|x| *x >= 0.0035 - 1e-12 && *x <= 0.0065 + 1e-12));
     }
 
     #[test]

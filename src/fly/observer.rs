@@ -1,16 +1,16 @@
 //! The one place the closed loop talks to the estimator: initialisation at rest on the
 //! ground, IMU and scans in, the state at the newest IMU time out.
 //!
-//! Scans reach the estimator late (faults.rs), so the filter runs `max_scan_delay_s`
-//! behind the newest IMU sample and fuses each scan at its own time; the controller gets
-//! the filter state predicted forward through the buffered IMU samples (strapdown).
+//! Scans reach the estimator late (faults.rs), so it is [`rio::OnlineEstimator`]: the
+//! filter runs `max_scan_delay_s` behind the newest IMU sample and fuses each scan at its
+//! own time; the controller gets the filter state predicted forward through the buffered
+//! IMU samples (strapdown), with the bias-corrected body rate.
 
 use eskf::Time;
 use nalgebra::{UnitQuaternion, Vector3};
-use rio::{RioConfig, RioEstimator};
+use rio::{OnlineEstimator, RioConfig};
 use sensors::imu::{init_from_rest, ImuNoise, ImuState, RestInitConfig, IDX_THETA};
 use sensors::{Extrinsics, ImuSample, RadarScan};
-use std::collections::VecDeque;
 
 /// Yaw accuracy of the known start heading, rad.
 const START_YAW_SIGMA: f64 = 0.01;
@@ -26,13 +26,8 @@ pub struct StateEstimate {
 
 /// The estimator behind a fusion horizon.
 pub struct Observer {
-    core: RioEstimator,
-    buffer: VecDeque<ImuSample>,
-    delay_ns: i64,
-    newest: ImuSample,
-    latest: ImuState,
-    /// The IMU sample the filter's state refers to.
-    filter_sample: ImuSample,
+    core: OnlineEstimator,
+    start: Time,
     too_late: usize,
     scans_fused: usize,
 }
@@ -64,51 +59,27 @@ impl Observer {
         }
         init.covariance[(yaw_row, yaw_row)] = START_YAW_SIGMA * START_YAW_SIGMA;
         let first = ImuSample { t: init.t, ..rest[period.last] };
-        let core = RioEstimator::new(config.clone(), &init, first, extrinsics)?;
-        Ok(Observer {
-            latest: core.imu_state(),
-            core,
-            buffer: VecDeque::new(),
-            delay_ns: (max_scan_delay_s * 1e9).round() as i64,
-            newest: first,
-            filter_sample: first,
-            too_late: 0,
-            scans_fused: 0,
-        })
+        let mut config = config.clone();
+        config.online.max_scan_delay_s = max_scan_delay_s;
+        let core = OnlineEstimator::new(config, &init, first, extrinsics)?;
+        Ok(Observer { core, start: init.t, too_late: 0, scans_fused: 0 })
     }
 
     /// The time the estimate starts at.
     pub fn start_time(&self) -> Time {
-        self.filter_sample.t
+        self.start
     }
 
     /// Takes one IMU sample (later than the previous one; others are skipped).
     pub fn push_imu(&mut self, sample: ImuSample) -> eskf::Result<()> {
-        if sample.t <= self.newest.t {
-            return Ok(());
-        }
-        self.buffer.push_back(sample);
-        self.newest = sample;
-        let horizon = Time(sample.t.0 - self.delay_ns);
-        while self.buffer.front().is_some_and(|s| s.t <= horizon) {
-            let s = self.buffer.pop_front().expect("front exists");
-            self.scans_fused += self.core.push_imu(s)?.len();
-            self.filter_sample = s;
-        }
-        let mut state = self.core.imu_state();
-        let mut prev = self.filter_sample;
-        for s in &self.buffer {
-            state = sensors::imu::integrate(&state, &prev, s);
-            prev = *s;
-        }
-        self.latest = state;
+        self.scans_fused += self.core.push_imu(sample)?.len();
         Ok(())
     }
 
     /// Takes one scan; one older than the filter's time (later than the horizon) is
     /// discarded and counted: fusing it at the wrong time would do more harm than good.
     pub fn push_scan(&mut self, scan: RadarScan) {
-        if scan.t < self.core.time() {
+        if scan.t < self.core.filter().time() {
             self.too_late += 1;
         } else {
             self.core.push_scan(scan);
@@ -116,7 +87,8 @@ impl Observer {
     }
 
     pub fn latest(&self) -> StateEstimate {
-        StateEstimate { t: self.newest.t, state: self.latest, angular_velocity: self.newest.gyro - self.latest.b_g }
+        let out = self.core.latest();
+        StateEstimate { t: out.t, state: out.state, angular_velocity: out.angular_velocity }
     }
 
     /// Scans discarded for arriving after the horizon.
@@ -130,7 +102,7 @@ impl Observer {
     }
 
     pub fn extrinsics(&self) -> Extrinsics {
-        self.core.extrinsics()
+        self.core.filter().extrinsics()
     }
 
     pub fn take_warnings(&mut self) -> Vec<String> {
