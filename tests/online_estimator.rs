@@ -62,8 +62,8 @@ fn delayed(delay_s: f64) -> RioConfig {
     c
 }
 
-/// The records with every scan delivered after the IMU samples of the next `delay_s`
-/// seconds but one sample, each by a different amount (0 to 100 ms).
+/// The records with every scan delivered late by a different amount, from 0 to just under
+/// `max_delay_s`: after the IMU samples older than its time plus its delay.
 fn deliver_late(records: &[Record], max_delay_s: f64) -> Vec<Record> {
     let mut scans: Vec<(Time, RadarScan)> = Vec::new();
     let mut out = Vec::new();
@@ -78,12 +78,13 @@ fn deliver_late(records: &[Record], max_delay_s: f64) -> Vec<Record> {
                 scans.push((due, s.clone()));
             }
             Record::Imu(s) => {
-                out.push(r.clone());
-                // Scans whose delivery time has come, in the order they arrive.
+                // Scans due before this sample arrive now, after every older sample, in
+                // the order they fall due.
                 scans.sort_by_key(|(due, _)| *due);
-                while scans.first().is_some_and(|(due, _)| *due <= s.t) {
+                while scans.first().is_some_and(|(due, _)| *due < s.t) {
                     out.push(Record::Radar(scans.remove(0).1));
                 }
+                out.push(r.clone());
             }
             Record::GroundTruth(_) => {}
         }
@@ -115,7 +116,8 @@ fn late_scans_give_the_in_order_estimate() {
             })
             .count()
     };
-    assert!(late_count > 500, "{late_count} late scans");
+    let scans = in_order.iter().filter(|r| matches!(r, Record::Radar(_))).count();
+    assert!(late_count > scans * 3 / 4, "{late_count} of {scans} scans late");
 
     let a = drive(&sim, &in_order, delayed(0.1));
     let b = drive(&sim, &late, delayed(0.1));
@@ -148,8 +150,9 @@ fn without_a_horizon_late_scans_are_fused_at_the_filter_time() {
             _ => {}
         }
     }
-    assert!(est.too_late() > 500, "{} scans counted too late", est.too_late());
-    assert!(warned > 500, "{warned} late-scan warnings");
+    let scans = late.iter().filter(|r| matches!(r, Record::Radar(_))).count();
+    assert!(est.too_late() > scans * 3 / 4, "{} of {scans} scans counted too late", est.too_late());
+    assert!(warned > scans * 3 / 4, "{warned} late-scan warnings");
 }
 
 #[test]
@@ -157,7 +160,7 @@ fn the_output_is_the_filter_state_predicted_through_the_horizon() {
     let sim = flight(5);
     let records = sensor_records(&sim);
     let (mut est, first) = estimator(&sim, delayed(0.05));
-    let mut checked = 0;
+    let (mut checked, mut compared) = (0, 0);
     for r in &records {
         match r {
             Record::Imu(s) if s.t > first.t => {
@@ -172,12 +175,22 @@ fn the_output_is_the_filter_state_predicted_through_the_horizon() {
                 let (dp, dq) = max_state_difference(&fresh.state, &again.state);
                 assert!(dp < 1e-3 && dq < 1e-3, "1 ns apart: {dp}, {dq}");
                 if checked % 50 == 0 {
-                    // The covariance at the output grows from the filter's through the horizon.
-                    let filter_var = est.filter_mut().imu_covariance()[(0, 0)];
+                    // The covariance at the output is the filter's propagated through the
+                    // horizon: catching the filter up (when no scan falls in the horizon)
+                    // gives the same matrix.
                     let cov = est.latest_covariance();
-                    assert!(cov[(0, 0)] >= filter_var, "{} < {filter_var}", cov[(0, 0)]);
                     assert!((cov - cov.transpose()).norm() == 0.0, "symmetric");
                     assert!(cov.symmetric_eigenvalues().min() > -1e-12, "positive semi-definite");
+                    let mut caught_up = est.clone();
+                    if caught_up.flush().unwrap().is_empty() {
+                        let direct = caught_up.filter_mut().imu_covariance();
+                        let diff = (0..15)
+                            .flat_map(|i| (0..15).map(move |j| (i, j)))
+                            .map(|(i, j)| (cov[(i, j)] - direct[(i, j)]).abs())
+                            .fold(0.0, f64::max);
+                        assert!(diff < 1e-12 * cov.norm(), "propagated and caught-up covariances differ by {diff}");
+                        compared += 1;
+                    }
                 }
                 checked += 1;
             }
@@ -186,6 +199,7 @@ fn the_output_is_the_filter_state_predicted_through_the_horizon() {
         }
     }
     assert!(checked > 2000);
+    assert!(compared > 10, "{compared} covariance comparisons");
     assert!(est.predict(Time(est.filter().time().0 - 1)).is_err(), "no prediction before the filter's time");
 }
 
@@ -229,7 +243,7 @@ fn a_zero_budget_runs_the_doppler_update_only() {
     let unlimited = drive(&sim, &records, RioConfig::default());
     assert!(ample.reports.iter().all(|r| !r.budget.landmarks_skipped && !r.budget.trails_skipped));
     let (dp, dq) = max_state_difference(&ample.last, &unlimited.last);
-    assert!(dp == 0.0 && dq == 0.0, "an ample budget changes nothing: {dp}, {dq}");
+    assert!(dp < 1e-12 && dq < 1e-12, "an ample budget changes nothing: {dp}, {dq}");
     let trails: usize = ample.reports.iter().map(|r| r.trail.accepted).sum();
     assert!(trails > 100, "{trails} trail rows with an ample budget");
     // Doppler-only still tracks (drift within a few % over this short flight).

@@ -86,7 +86,7 @@ fn write_summary(t: &mut String, s: &SummaryInput) -> std::fmt::Result {
 
     let total = |f: fn(&rio::ScanReport) -> usize| out.scans.iter().map(f).sum::<usize>();
     writeln!(t, "  updates accepted (rejected)")?;
-    writeln!(t, "    Doppler updates        {:>8} ({})", total(|s| s.doppler.accepted), total(|s| s.doppler.rejected))?;
+    writeln!(t, "    Doppler points         {:>8} ({})", total(|s| s.doppler.accepted), total(|s| s.doppler.rejected))?;
     writeln!(t, "    trail detections       {:>8} ({})", total(|s| s.trail.accepted), total(|s| s.trail.rejected))?;
     writeln!(
         t,

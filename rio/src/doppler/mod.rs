@@ -1,2 +1,3 @@
+pub mod direction_noise;
 pub mod ransac;
 pub mod unwrap;

@@ -57,6 +57,8 @@ pub struct RioEstimator {
     warnings: Vec<String>,
     /// Smoothed wall time of the trail stage, s (the budget's look-ahead).
     trail_stage_s: f64,
+    /// How noisy the detections' directions are against the configuration.
+    direction_noise: crate::doppler::direction_noise::DirectionNoiseScale,
 }
 
 impl RioEstimator {
@@ -91,6 +93,7 @@ impl RioEstimator {
             scan_index: 0,
             warnings: Vec::new(),
             trail_stage_s: 0.0,
+            direction_noise: Default::default(),
         })
     }
 

@@ -25,7 +25,8 @@ impl RioEstimator {
     pub(super) fn process_scan(&mut self, scan: &RadarScan) -> Result<ScanReport> {
         let started = Instant::now();
         self.scan_index += 1;
-        let mut report = ScanReport { t: scan.t, points_in: scan.points.len(), ..ScanReport::default() };
+        let mut report =
+            ScanReport { t: scan.t, points_in: scan.points.len(), direction_noise_scale: 1.0, ..ScanReport::default() };
         let cfg = self.config.clone();
 
         let filtered = filter_points(&scan.points, &cfg.preprocess);
@@ -77,11 +78,32 @@ impl RioEstimator {
                     report.doppler = counts(&self.filter.update(&model)?);
                 }
                 DopplerModel::BiasCompensated => {
-                    let state = self.filter.state();
-                    match EgoVelocity::from_points(state, &self.imu, self.extrinsics, gyro, inliers, sigma, &noise) {
-                        Ok((mut model, _)) => {
+                    // Compensate by the learnt direction noise (doppler::direction_noise),
+                    // leave out the points its per-point test rejects about the scan's own
+                    // fit, then learn from this scan's residuals.
+                    report.direction_noise_scale = self.direction_noise.scale();
+                    let scaled = noise.with_angles_scaled(report.direction_noise_scale.sqrt());
+                    let gate = eskf::chi2::quantile_cached(cfg.gating.doppler, 1);
+                    let (imu, ext, state) = (&self.imu, self.extrinsics, self.filter.state());
+                    let built = EgoVelocity::from_points(state, imu, ext, gyro, inliers, sigma, &scaled).and_then(
+                        |(model, fit)| {
+                            let kept = self.direction_noise.screen(inliers, &fit.uncompensated, &noise, sigma, gate);
+                            report.doppler.rejected = inliers.len() - kept.len();
+                            if kept.len() == inliers.len() {
+                                Ok((model, fit, kept))
+                            } else {
+                                EgoVelocity::from_points(state, imu, ext, gyro, &kept, sigma, &scaled)
+                                    .map(|(m, f)| (m, f, kept))
+                            }
+                        },
+                    );
+                    match built {
+                        Ok((mut model, fit, kept)) => {
+                            self.direction_noise.observe_fit(&kept, &fit.uncompensated, &noise, sigma);
                             model.probability = cfg.gating.doppler;
-                            report.doppler = counts(&self.filter.update(&model)?);
+                            let whole = counts(&self.filter.update(&model)?);
+                            report.doppler.accepted = whole.accepted * kept.len();
+                            report.doppler.rejected += whole.rejected * kept.len();
                         }
                         Err(e) => report.warnings.push(format!("no Doppler update: {e}")),
                     }

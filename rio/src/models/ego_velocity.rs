@@ -89,8 +89,7 @@ impl EgoVelocity {
         for p in points {
             let point = DopplerPoint::new(&p.position, p.doppler)?;
             let u = point.direction;
-            let tangent = Matrix3::identity() - u * u.transpose();
-            let sigma_u = tangent * point_noise.covariance(&p.position)? * tangent / p.position.norm_squared();
+            let sigma_u = direction_covariance(&p.position, point_noise)?;
             let weight = 1.0 / (sigma * sigma + (v_hat.transpose() * sigma_u * v_hat)[(0, 0)]);
             info += u * u.transpose() * weight;
             spurious += sigma_u * weight;
@@ -122,6 +121,14 @@ impl EgoVelocity {
         };
         Ok((model, Compensation { uncompensated }))
     }
+}
+
+/// `Σ_u = (I − u uᵀ) Σ_r (I − u uᵀ) / |r|²`: the covariance of the unit direction of a
+/// detection at `position` (radar frame) whose position has the covariance of `noise`.
+pub fn direction_covariance(position: &Vector3<f64>, noise: &PointNoise) -> Result<Matrix3<f64>> {
+    let (range, u) = super::range_and_direction(position, NAME, "point")?;
+    let tangent = Matrix3::identity() - u * u.transpose();
+    Ok(tangent * noise.covariance(position)? * tangent / (range * range))
 }
 
 impl MeasurementModel for EgoVelocity {
