@@ -156,9 +156,9 @@ impl Mission {
     /// through the ground (the ground stops the vehicle; the landing detector disarms it).
     pub fn setpoint(&self, t: f64) -> Setpoint {
         let k = self.trajectory.kinematics(t.min(self.landing_time()));
+        // The heading in (-pi, pi]: the controller uses only its sine and cosine.
         let (_, _, yaw) = k.q.euler_angles();
-        let yaw = unwrap_near(yaw, self.waypoint_yaw_near(t));
-        // Yaw rate about world z from the body rate: d(yaw)/dt = (R w)_z / cos-free for small tilt.
+        // Rate about world z (the yaw rate up to the small tilt's coupling).
         let yaw_rate = (k.q * k.w).z;
         let mut sp = Setpoint { p: k.p, v: k.v, a: k.a, yaw, yaw_rate };
         if t > self.landing_time() {
@@ -170,17 +170,32 @@ impl Mission {
         }
         sp
     }
-
-    /// The yaw of the waypoint segment around `t` (to unwrap the attitude's yaw).
-    fn waypoint_yaw_near(&self, t: f64) -> f64 {
-        let i = ((t - self.takeoff_time()).max(0.0) / (self.landing_time() - self.takeoff_time()).max(1e-9)
-            * (self.waypoints.len() - 1) as f64) as usize;
-        self.waypoints[i.min(self.waypoints.len() - 1)].yaw
-    }
 }
 
-/// `angle` plus a multiple of 2 pi, nearest `reference`.
-fn unwrap_near(angle: f64, reference: f64) -> f64 {
-    use std::f64::consts::TAU;
-    angle + TAU * ((reference - angle) / TAU).round()
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_mission_keeps_the_paper_spacing_and_ends_above_the_start() {
+        let m = Mission::new(&MissionConfig::default(), &LandingConfig::default()).unwrap();
+        check_spacing(&m.waypoints).unwrap();
+        let last = m.waypoints.last().unwrap();
+        assert!((last.position - nalgebra::Vector3::new(0.0, 0.0, 0.3)).norm() < 1e-12);
+        assert_eq!(m.phase(1.0), Phase::Ground);
+        assert_eq!(m.phase(m.takeoff_time() + 1.0), Phase::Flying);
+        assert_eq!(m.phase(m.landing_time() + 0.1), Phase::Landing);
+        // The descent: 0.25 m/s from the approach point, through the ground.
+        let sp = m.setpoint(m.landing_time() + 2.0);
+        assert!((sp.p.z - (0.3 - 0.5)).abs() < 1e-9 && (sp.v.z + 0.25).abs() < 1e-12);
+        let far = [Waypoint::new(0.0, 0.0, 0.0, 0.0), Waypoint::new(0.5, 0.0, 0.0, 0.0)];
+        assert!(check_spacing(&far).unwrap_err().contains("0.500 m horizontally"));
+        let tall = [Waypoint::new(0.0, 0.0, 0.0, 0.0), Waypoint::new(0.0, 0.0, 1.2, 0.0)];
+        assert!(check_spacing(&tall).is_err());
+        assert!(Mission::new(
+            &MissionConfig::default(),
+            &LandingConfig { approach_height_m: 0.0, ..Default::default() }
+        )
+        .is_err());
+    }
 }
