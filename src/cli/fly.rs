@@ -54,9 +54,14 @@ pub struct FlyArgs {
     /// estimator's 100 ms horizon: the scan is discarded).
     #[arg(long, value_name = "P", default_value_t = 0.01)]
     pub stall_rate: f64,
-    /// No faults at all (overrides the four options above).
+    /// No faults at all (overrides the five options above).
     #[arg(long)]
     pub no_faults: bool,
+    /// Wall-time budget of the estimator per scan, ms: a scan about to overrun it skips its
+    /// trail, then its landmark updates (rio::OnlineEstimator). Makes the results depend on
+    /// this machine's speed. Default: no budget.
+    #[arg(long, value_name = "MS")]
+    pub scan_budget_ms: Option<f64>,
     /// Simulator settings, a TOML file of SimConfig (world, radar, IMU, mission pattern),
     /// as `rio simulate --config`.
     #[arg(long, value_name = "FILE")]
@@ -94,6 +99,9 @@ fn command_line(a: &FlyArgs) -> String {
             a.drop_rate, a.burst_rate, a.imu_jitter, a.max_delay_ms, a.stall_rate
         ));
     }
+    if let Some(b) = a.scan_budget_ms {
+        s.push_str(&format!(" --scan-budget-ms {b}"));
+    }
     if let Some(c) = &a.config {
         s.push_str(&format!(" --config {}", c.display()));
     }
@@ -107,7 +115,13 @@ pub fn fly_command(args: &FlyArgs) -> CliResult<()> {
         }
         None => SimConfig::default(),
     };
-    let base = FlyConfig { sim, faults: args.fault_config()?, ..FlyConfig::default() };
+    let mut base = FlyConfig { sim, faults: args.fault_config()?, ..FlyConfig::default() };
+    if let Some(b) = args.scan_budget_ms {
+        if !(b.is_finite() && b >= 0.0) {
+            return Err(CliError::input(format!("--scan-budget-ms {b}: must be finite and >= 0")));
+        }
+        base.estimator.online.scan_budget_ms = Some(b);
+    }
     base.validate().map_err(CliError::input)?;
     create_dir(&args.out)?;
     let io = |e: std::io::Error| CliError::input(format!("cannot write the output: {e}"));
