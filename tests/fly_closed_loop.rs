@@ -2,7 +2,7 @@
 //! take-off and the first seconds of the pattern; the ignored one is the acceptance run
 //! of docs/fly.md (release: `cargo test --release --test fly_closed_loop -- --include-ignored`).
 
-use rio_cli::fly::{fly, mission_metrics, FaultConfig, FlyConfig, Outcome, Phase};
+use rio_cli::fly::{fly, mission_metrics, FaultConfig, FlyConfig, Gains, Outcome, Phase};
 
 #[test]
 fn a_short_flight_with_the_estimator_and_faults_stays_stable() {
@@ -54,4 +54,20 @@ fn three_missions_meet_the_accuracy_targets() {
         assert!(drift < 1.5, "seed {seed}: final drift {drift} %");
         assert!(m.mae_norm_m < 0.3, "seed {seed}: MAE norm {} m", m.mae_norm_m);
     }
+}
+
+#[test]
+fn an_unstable_controller_is_reported_as_a_crash() {
+    // An attitude loop as fast as the rate loop inside it, against 30 ms motors: it diverges.
+    let gains = Gains {
+        attitude: [60.0, 60.0, 4.0],
+        rate: [60.0, 60.0, 12.0],
+        max_rate_rad_s: [30.0, 30.0, 1.5],
+        ..Gains::default()
+    };
+    let cfg = FlyConfig { gains, stop_after_s: Some(12.0), ..FlyConfig::default() };
+    let f = fly(&cfg, &mut |_| {}).unwrap();
+    assert!(matches!(&f.outcome, Outcome::Crashed(why) if why.contains("tilted")), "{:?}", f.outcome);
+    assert!(!f.outcome.is_success());
+    assert!(!mission_metrics(&f).unwrap().completed);
 }

@@ -174,8 +174,6 @@ pub struct FlightResult {
 /// Seed stream of the faults (beside the simulator's world, flight, IMU and radar streams).
 const FAULT_STREAM_SALT: u64 = 0x6661_756c_7473; // "faults"
 
-/// The vehicle leaves the room (a crash into a wall), m beyond its walls.
-const ROOM_MARGIN_M: f64 = 0.0;
 /// Tilt beyond which the flight counts as lost, deg.
 const CRASH_TILT_DEG: f64 = 70.0;
 /// Motors spin up to idle this long before take-off, s.
@@ -381,7 +379,8 @@ pub fn fly(cfg: &FlyConfig, progress: &mut dyn FnMut(f64)) -> Result<FlightResul
             outcome = Some(Outcome::Crashed("the state is not finite".into()));
         } else if quad.tilt().to_degrees() > CRASH_TILT_DEG {
             outcome = Some(Outcome::Crashed(format!("tilted beyond {CRASH_TILT_DEG} deg at {t:.2} s")));
-        } else if (0..3).any(|k| quad.p[k] < room_lo[k] - ROOM_MARGIN_M || quad.p[k] > room_hi[k] + ROOM_MARGIN_M) {
+        } else if (0..3).any(|k| quad.p[k] < room_lo[k] || quad.p[k] > room_hi[k]) {
+            // Through a wall, the floor or the ceiling.
             outcome = Some(Outcome::Crashed(format!("left the room at {t:.2} s")));
         } else if landed_at.is_some_and(|l| t >= l + cfg.landing.settle_s) {
             outcome = Some(Outcome::Completed);
