@@ -114,7 +114,7 @@ fn bench_estimator(c: &mut Criterion) {
     // scans and retire after 60 unseen ones.
     let mut full_pool = RioConfig::default();
     full_pool.trails.promote_after = 3;
-    full_pool.landmarks.max_unseen_scans = 60;
+    full_pool.landmarks.max_unseen_scans = Some(60);
     let full = prepare(&sim, &full_pool);
     for (name, prepared) in [("mission", &p), ("mission, full pool", &full), ("dense mission", &dense)] {
         let mut e = prepared.before_scan.clone();

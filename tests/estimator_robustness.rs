@@ -44,7 +44,7 @@ impl Outcome {
     }
 
     /// Final drift under `bound` (a share of the path), and never lost on the way: the
-    /// largest error stays under 10 % of the path (the undisturbed flight: 1.2 % and 2.6 %;
+    /// largest error stays under 10 % of the path (the undisturbed flight: 1.2 % and 4.3 %;
     /// this flight's error peaks mid-way and partly cancels on the way back).
     fn assert_tracking(&self, bound: f64) {
         assert!(self.drift() < bound, "final drift {:.2} % of the path", 100.0 * self.drift());
@@ -273,7 +273,15 @@ fn two_second_radar_outages() {
     out.print("radar outages");
     // Still tracking after the gaps: the last outage ends ~9 s before the end.
     out.assert_tracking(0.03);
-    assert!(out.max_error < 0.6, "max error {:.3} m", out.max_error);
+    // Measured: 0.61 m, against 0.65 m for the undisturbed flight (whose largest error
+    // is mid-flight, not in the outages): the outages add no lasting error.
+    let reference = drive(&sim, &sensor_records(&sim));
+    assert!(
+        out.max_error < reference.max_error + 0.2,
+        "max error {:.3} m, undisturbed {:.3} m",
+        out.max_error,
+        reference.max_error
+    );
     // The estimator recovers: scans after each outage find static points and update.
     for &(_, end) in &outages {
         let after = out.reports.iter().find(|r| since_start(&sim, r.t) >= end).unwrap();

@@ -193,13 +193,27 @@ impl Default for TrailConfig {
 pub struct LandmarkConfig {
     /// Pool size. Default 25.
     pub capacity: usize,
-    /// A landmark not re-observed for this many scans is marginalised. Default 5.
-    pub max_unseen_scans: u64,
+    /// A landmark not re-observed for this many scans is marginalised. Default none:
+    /// landmarks persist until the pool is full, when the least recently seen one makes
+    /// room, so a landmark seen on one lap of a room is still there on the next.
+    pub max_unseen_scans: Option<u64>,
+    /// Trails are promoted only once the estimated extrinsics are this certain (largest
+    /// per-axis σ of the rotation, degrees, and of the translation, m): a landmark placed
+    /// through a calibration still tens of degrees off would be placed wrongly and, being
+    /// persistent, hold the calibration there. Defaults 5 and 0.1 (the default prior, 3°
+    /// and 5 cm, promotes at once).
+    pub max_calibration_sigma_deg: f64,
+    pub max_calibration_sigma_m: f64,
 }
 
 impl Default for LandmarkConfig {
     fn default() -> Self {
-        LandmarkConfig { capacity: 25, max_unseen_scans: 5 }
+        LandmarkConfig {
+            capacity: 25,
+            max_unseen_scans: None,
+            max_calibration_sigma_deg: 5.0,
+            max_calibration_sigma_m: 0.1,
+        }
     }
 }
 

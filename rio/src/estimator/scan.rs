@@ -136,13 +136,8 @@ impl RioEstimator {
             let ids = self.landmarks.ids();
             let mut predictions = Vec::with_capacity(ids.len());
             for id in &ids {
-                let (point, rotation) = self.in_current_radar_frame(self.filter.state().get(*id)?)?;
-                let p_ll = self.filter.covariance_of(&[id.any()])?;
-                let p_ll = Matrix3::from_iterator(p_ll.iter().copied());
-                predictions.push(UncertainPoint {
-                    point,
-                    covariance: rotation * p_ll * rotation.transpose() + prediction_cov,
-                });
+                let (point, covariance) = self.landmark_prediction(*id)?;
+                predictions.push(UncertainPoint { point, covariance: covariance + prediction_cov });
             }
             let pairs = associate(&predictions, &uncertain, gate, cfg.trails.ambiguity_margin);
             let observations: Vec<LandmarkObservation> = pairs
@@ -212,11 +207,17 @@ impl RioEstimator {
         // What the trail stage costs, smoothed, for the budget's look-ahead.
         self.trail_stage_s = 0.8 * self.trail_stage_s + 0.2 * stages.trails;
 
-        if cfg.updates.landmarks {
+        let calibrated = self.extrinsics_sigmas().is_none_or(|(t, r)| {
+            t.amax() <= cfg.landmarks.max_calibration_sigma_m
+                && r.amax() <= cfg.landmarks.max_calibration_sigma_deg.to_radians()
+        });
+        if cfg.updates.landmarks && calibrated {
             report.promoted = self.promote_trails(cfg.trails.promote_after, &noise)?;
         }
-        let (now, max_unseen) = (self.scan_index, cfg.landmarks.max_unseen_scans);
-        report.retired = self.landmarks.retain(&mut self.filter, |_, t| now - t.last_seen <= max_unseen)?;
+        if let Some(max_unseen) = cfg.landmarks.max_unseen_scans {
+            let now = self.scan_index;
+            report.retired = self.landmarks.retain(&mut self.filter, |_, t| now - t.last_seen <= max_unseen)?;
+        }
         self.finish_scan(report, stages, started, lap)
     }
 
@@ -263,6 +264,37 @@ impl RioEstimator {
             promoted += 1;
         }
         Ok(promoted)
+    }
+
+    /// A landmark predicted into the current radar frame (eq. 6) with the covariance of
+    /// that prediction: `J P Jᵀ` over the IMU pose, the landmark and the extrinsics (when
+    /// estimated), cross terms included. After a lap the pose has drifted since the
+    /// landmark was initialised; its own covariance alone would make the gate too tight.
+    fn landmark_prediction(&mut self, id: eskf::BlockId<Vector3<f64>>) -> Result<(Vector3<f64>, Matrix3<f64>)> {
+        let s = self.filter.state();
+        let world = *s.get(id)?;
+        let (p, q) = (*s.get(self.imu.position)?, *s.get(self.imu.orientation)?);
+        let ext = self.extrinsics.read(s)?;
+        let body = q.inverse() * (world - p); // R_WIᵀ (l − p)
+        let point = ext.rotation.inverse() * (body - ext.translation);
+        let r_ri = ext.rotation.inverse().to_rotation_matrix().into_inner();
+        let rotation = r_ri * q.inverse().to_rotation_matrix().into_inner();
+        // ∂p_R/∂δ for δ = [δp, δθ, δl, δt_IR, δR_IR] (right perturbations, docs/rio-models.md).
+        let mut blocks = vec![self.imu.position.any(), self.imu.orientation.any(), id.any()];
+        let mut jac: Vec<Matrix3<f64>> = vec![-rotation, r_ri * eskf::so3::hat(&body), rotation];
+        if self.filter.sigmas(self.extrinsics.translation).is_ok() {
+            blocks.extend([self.extrinsics.translation.any(), self.extrinsics.rotation.any()]);
+            jac.extend([-r_ri, eskf::so3::hat(&point)]);
+        }
+        let p_sub = self.filter.covariance_of(&blocks)?;
+        let mut cov = Matrix3::zeros();
+        for (a, ja) in jac.iter().enumerate() {
+            for (b, jb) in jac.iter().enumerate() {
+                let block = Matrix3::from_fn(|i, j| p_sub[(3 * a + i, 3 * b + j)]);
+                cov += ja * block * jb.transpose();
+            }
+        }
+        Ok((point, 0.5 * (cov + cov.transpose())))
     }
 
     /// A world point in the current radar frame (eq. 6), and the rotation world → radar.
