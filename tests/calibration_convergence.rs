@@ -9,11 +9,12 @@ use sensors::Extrinsics;
 
 #[test]
 fn extrinsics_converge_from_40_cm_and_20_degrees_off() {
-    // Issue 4 aims at 3 cm and 1.5 degrees. Measured with seeds 1, 2, 3: 2.7, 1.9, 2.5 cm and
-    // 3.3, 4.5, 3.9 degrees with the bias-compensated Doppler update (the per-point update
-    // gave 1.7-2.1 cm and 0.8-3.3 degrees, with twice the trajectory drift); the paper: 6.4 cm
-    // and 3.3 degrees on real data. The remaining rotation error (mostly pitch) is an open
-    // finding, docs/rio.md "Where the error comes from"; the bound catches a divergence.
+    // Issue 4 aims at 3 cm and 1.5 degrees. Measured with seeds 1, 2, 3: 1.8, 2.6, 2.7 cm and
+    // 1.7, 4.8, 2.4 degrees with the default bias-compensated Doppler update and persistent
+    // landmarks (the per-point update with short-lived landmarks gave 1.7-2.1 cm and
+    // 0.8-3.3 degrees, with four times the trajectory drift); the paper: 6.4 cm and 3.3
+    // degrees on real data. The remaining rotation error (mostly pitch) is an open finding,
+    // docs/rio.md "Where the error comes from"; the bound catches a divergence.
     for seed in 1..=3 {
         let sim = simulate(&SimConfig { seed, ..SimConfig::default() }).unwrap();
         let truth = sim.extrinsics;
