@@ -41,7 +41,7 @@ fn bad_settings_are_errors() {
 }
 
 #[test]
-#[ignore = "three full missions: minutes in a debug build; run in release"]
+#[ignore = "the acceptance run of docs/fly.md: three full missions (seconds in release)"]
 fn three_missions_meet_the_accuracy_targets() {
     for seed in 1..=3 {
         let cfg = FlyConfig { seed, ..FlyConfig::default() };
