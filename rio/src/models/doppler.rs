@@ -4,7 +4,7 @@ use super::PointNoise;
 use super::{check_sigma, range_and_direction, RadarExtrinsics, DEFAULT_GATE_PROBABILITY};
 use eskf::so3::hat;
 use eskf::{BlockId, FilterError, Gating, Linearization, MeasurementModel, Result, So3, State};
-use nalgebra::{Matrix1x3, Vector3};
+use nalgebra::{Matrix1x3, Matrix3, Vector3};
 use sensors::imu::ImuBlocks;
 use sensors::RadarPoint;
 
@@ -123,11 +123,50 @@ pub fn radar_velocity(
     extrinsics: &RadarExtrinsics,
     gyro: &Vector3<f64>,
 ) -> Result<Vector3<f64>> {
-    let v = state.get(velocity)?;
-    let r_wi = state.get(orientation)?;
-    let omega = gyro - state.get(gyro_bias)?;
-    let (t_ir, r_ir) = extrinsics.read_matrices(state)?;
-    Ok(r_ir.transpose() * (r_wi.inverse() * v + omega.cross(&t_ir)))
+    Ok(RadarVelocity::at(state, velocity, orientation, gyro_bias, extrinsics, gyro)?.value)
+}
+
+/// `v_R` and its Jacobians (docs/rio-models.md), shared by the per-point Doppler rows
+/// (each `−uᵀ` times these) and the ego-velocity measurement (these themselves):
+///
+/// ```text
+/// ∂v_R/∂δv = R_IRᵀ R_WIᵀ   ∂v_R/∂δθ = R_IRᵀ [R_WIᵀ v_W]×   ∂v_R/∂δb_g = R_IRᵀ [t_IR]×
+/// ∂v_R/∂δt = R_IRᵀ [ω̃ − b_g]×   ∂v_R/∂δR_IR = [v_R]×
+/// ```
+pub(crate) struct RadarVelocity {
+    pub value: Vector3<f64>,
+    pub d_velocity: Matrix3<f64>,
+    pub d_orientation: Matrix3<f64>,
+    pub d_gyro_bias: Matrix3<f64>,
+    pub d_translation: Matrix3<f64>,
+    pub d_rotation: Matrix3<f64>,
+}
+
+impl RadarVelocity {
+    pub(crate) fn at(
+        state: &State,
+        velocity: BlockId<Vector3<f64>>,
+        orientation: BlockId<So3>,
+        gyro_bias: BlockId<Vector3<f64>>,
+        extrinsics: &RadarExtrinsics,
+        gyro: &Vector3<f64>,
+    ) -> Result<Self> {
+        let v_w = *state.get(velocity)?;
+        let r_wi = state.get(orientation)?.to_rotation_matrix().into_inner();
+        let omega = gyro - state.get(gyro_bias)?;
+        let (t_ir, r_ir) = extrinsics.read_matrices(state)?;
+        let r_ri = r_ir.transpose();
+        let v_body = r_wi.transpose() * v_w; // R_WIᵀ v_W
+        let value = r_ri * (v_body + omega.cross(&t_ir));
+        Ok(RadarVelocity {
+            value,
+            d_velocity: r_ri * r_wi.transpose(),
+            d_orientation: r_ri * hat(&v_body),
+            d_gyro_bias: r_ri * hat(&t_ir),
+            d_translation: r_ri * hat(&omega),
+            d_rotation: hat(&value),
+        })
+    }
 }
 
 impl MeasurementModel for DopplerVelocity {
@@ -136,26 +175,21 @@ impl MeasurementModel for DopplerVelocity {
     }
 
     fn linearize(&self, state: &State) -> Result<Linearization> {
-        let v_w = *state.get(self.velocity)?;
-        let r_wi = state.get(self.orientation)?.to_rotation_matrix().into_inner();
-        let omega = self.gyro - state.get(self.gyro_bias)?;
-        let (t_ir, r_ir) = self.extrinsics.read_matrices(state)?;
-        let v_body = r_wi.transpose() * v_w; // R_WIᵀ v_W
-        let v_radar = r_ir.transpose() * (v_body + omega.cross(&t_ir));
-        let (hat_v_body, hat_t, hat_omega, hat_v_radar) = (hat(&v_body), hat(&t_ir), hat(&omega), hat(&v_radar));
+        let v =
+            RadarVelocity::at(state, self.velocity, self.orientation, self.gyro_bias, &self.extrinsics, &self.gyro)?;
+        let v_radar = v.value;
         let variance = self.sigma * self.sigma;
 
         let mut lin = Linearization::with_groups_of(self.points.len(), 1);
         for (i, point) in self.points.iter().enumerate() {
             let u = point.direction;
-            // −uᵀ R_IRᵀ: the direction's row in the IMU frame, shared by four Jacobians.
-            let a: Matrix1x3<f64> = -(r_ir * u).transpose();
+            let a: Matrix1x3<f64> = -u.transpose();
             lin.residual[i] = point.doppler + u.dot(&v_radar);
-            lin.set_jacobian(self.velocity, i, &(a * r_wi.transpose()));
-            lin.set_jacobian(self.orientation, i, &(a * hat_v_body));
-            lin.set_jacobian(self.gyro_bias, i, &(a * hat_t));
-            lin.set_jacobian(self.extrinsics.translation, i, &(a * hat_omega));
-            lin.set_jacobian(self.extrinsics.rotation, i, &(-u.transpose() * hat_v_radar));
+            lin.set_jacobian(self.velocity, i, &(a * v.d_velocity));
+            lin.set_jacobian(self.orientation, i, &(a * v.d_orientation));
+            lin.set_jacobian(self.gyro_bias, i, &(a * v.d_gyro_bias));
+            lin.set_jacobian(self.extrinsics.translation, i, &(a * v.d_translation));
+            lin.set_jacobian(self.extrinsics.rotation, i, &(a * v.d_rotation));
             let direction_variance = match &self.point_noise {
                 Some(noise) => {
                     let range = point.position.norm();

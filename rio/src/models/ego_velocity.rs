@@ -2,9 +2,8 @@
 //! with the errors-in-variables bias of noisy directions removed (docs/rio-models.md,
 //! "Bias-compensated Doppler update").
 
-use super::doppler::{radar_velocity, DopplerPoint};
+use super::doppler::{radar_velocity, DopplerPoint, RadarVelocity};
 use super::{check_sigma, PointNoise, RadarExtrinsics, DEFAULT_GATE_PROBABILITY};
-use eskf::so3::hat;
 use eskf::{BlockId, FilterError, Gating, Linearization, MeasurementModel, Result, So3, State};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use sensors::imu::ImuBlocks;
@@ -137,22 +136,15 @@ impl MeasurementModel for EgoVelocity {
     }
 
     fn linearize(&self, state: &State) -> Result<Linearization> {
-        let v_w = *state.get(self.velocity)?;
-        let r_wi = state.get(self.orientation)?.to_rotation_matrix().into_inner();
-        let omega = self.gyro - state.get(self.gyro_bias)?;
-        let (t_ir, r_ir) = self.extrinsics.read_matrices(state)?;
-        let v_body = r_wi.transpose() * v_w;
-        let v_radar = r_ir.transpose() * (v_body + omega.cross(&t_ir));
-        let r_ri = r_ir.transpose();
-
+        let v =
+            RadarVelocity::at(state, self.velocity, self.orientation, self.gyro_bias, &self.extrinsics, &self.gyro)?;
         let mut lin = Linearization::new(3);
-        let residual = self.measured - v_radar;
-        lin.residual.copy_from_slice(residual.as_slice());
-        lin.set_jacobian(self.velocity, 0, &(r_ri * r_wi.transpose()));
-        lin.set_jacobian(self.orientation, 0, &(r_ri * hat(&v_body)));
-        lin.set_jacobian(self.gyro_bias, 0, &(r_ri * hat(&t_ir)));
-        lin.set_jacobian(self.extrinsics.translation, 0, &(r_ri * hat(&omega)));
-        lin.set_jacobian(self.extrinsics.rotation, 0, &hat(&v_radar));
+        lin.residual.copy_from_slice((self.measured - v.value).as_slice());
+        lin.set_jacobian(self.velocity, 0, &v.d_velocity);
+        lin.set_jacobian(self.orientation, 0, &v.d_orientation);
+        lin.set_jacobian(self.gyro_bias, 0, &v.d_gyro_bias);
+        lin.set_jacobian(self.extrinsics.translation, 0, &v.d_translation);
+        lin.set_jacobian(self.extrinsics.rotation, 0, &v.d_rotation);
         lin.set_noise_block(0, &self.covariance);
         Ok(lin)
     }
