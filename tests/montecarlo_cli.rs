@@ -38,6 +38,34 @@ fn ablations_give_the_four_variants_side_by_side_and_the_files() {
     assert_eq!(json["variants"][0]["variant"], "full");
     let csv = std::fs::read_to_string(out.join("montecarlo_nees.csv")).unwrap();
     assert!(csv.lines().skip(1).any(|l| l.starts_with("fixed-calibration,")));
+    // The consistency plot: every variant's curve and the bounds, as SVG and PNG.
+    let svg = std::fs::read_to_string(out.join("montecarlo_nees.svg")).unwrap();
+    for v in ["full (", "doppler-only (", "no-landmarks (", "fixed-calibration (", "95 % bounds for M = 2"] {
+        assert!(svg.contains(v), "{v} not in the plot");
+    }
+    let png = std::fs::read(out.join("montecarlo_nees.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 5000, "{} bytes", png.len());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_estimator_config_reaches_every_run() {
+    let dir = temp_dir("estimator");
+    std::fs::write(dir.join("rio.toml"), "[updates]\ndoppler_model = \"per-point\"\n").unwrap();
+    let args = ["montecarlo", "--runs", "1", "--config", "short.toml", "--out"];
+    let default = rio(&[&args[..], &["a"]].concat(), &dir);
+    let per_point = rio(&[&args[..], &["b", "--estimator-config", "rio.toml"]].concat(), &dir);
+    assert_eq!(default.status.code(), Some(0), "{}", String::from_utf8_lossy(&default.stderr));
+    assert_eq!(per_point.status.code(), Some(0), "{}", String::from_utf8_lossy(&per_point.stderr));
+    let drift = |o: &str| {
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join(o).join("montecarlo.json")).unwrap()).unwrap();
+        json["per_run"][0]["metrics"]["final_drift_percent"].as_f64().unwrap()
+    };
+    assert_ne!(drift("a"), drift("b"), "the estimator config changed nothing");
+    std::fs::write(dir.join("typo.toml"), "[updates]\ndoppler_modle = 1\n").unwrap();
+    let o = rio(&["montecarlo", "--runs", "1", "--estimator-config", "typo.toml"], &dir);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -61,6 +61,12 @@ pub fn montecarlo_command(args: &MontecarloArgs) -> CliResult<()> {
     };
     write(JSON_FILE, &format!("{json}\n"))?;
     write(NEES_FILE, &report.nees_csv())?;
+    let plot = rio_cli::report::montecarlo_nees_plot(&report);
+    write(rio_cli::report::MONTECARLO_NEES_FILE, &plot.svg)?;
+    let png = plot.png().map_err(|e| CliError::internal(format!("{}: {e}", plot.png_file())))?;
+    let png_path = args.out.join(plot.png_file());
+    std::fs::write(&png_path, png)
+        .map_err(|e| CliError::input(format!("{}: cannot write: {e}", png_path.display())))?;
     let failures: String = report
         .per_run
         .iter()

@@ -10,6 +10,7 @@ mod chart;
 mod errors;
 mod font;
 mod html;
+mod montecarlo;
 mod raster;
 mod scans;
 mod trajectory;
@@ -18,6 +19,7 @@ pub use calibration::extrinsics_plot;
 pub use chart::{Band, Chart, Panel, Series};
 pub use errors::{nees_plot, position_error_plot};
 pub use html::report_html;
+pub use montecarlo::{montecarlo_nees_plot, MONTECARLO_NEES_FILE};
 pub use scans::scans_plot;
 pub use trajectory::{position_plot, top_view_plot};
 
