@@ -1,0 +1,61 @@
+//! Conventions checked where the answer is exact: on a noise-free simulated flight without
+//! clutter or aliasing, the Doppler-only estimator (both Doppler models, the compensated one
+//! told that the directions are exact) reproduces the true trajectory to 3e-5 m. Every
+//! frame, sign, time and gravity convention between the simulator and the estimator enters
+//! these runs. The distance updates are not exact even here: docs/rio.md, "Where the error
+//! comes from", has what they add and the likely reason (associations with a neighbouring
+//! scatterer when the true one is missed).
+
+use rio::config::DopplerModel;
+use rio::{Ablation, RioConfig};
+use rio_cli::run::{position_errors, run, Start};
+use rio_cli::sim::{simulate, Scenario, SimConfig, Simulation};
+
+fn clean_flight() -> Simulation {
+    let mut cfg = SimConfig::scenario(Scenario::Random, 7);
+    cfg.random_flight.flight_s = 16.0;
+    cfg.random_flight.hover_s = 1.0;
+    cfg.noise_free = true;
+    cfg.radar.clutter_fraction = 0.0;
+    cfg.radar.max_unambiguous_velocity_m_s = 100.0;
+    simulate(&cfg).expect("valid simulation config")
+}
+
+/// The largest position error over the flight, m.
+fn max_error(sim: &Simulation, config: &RioConfig) -> f64 {
+    let start = Start::Pose(sim.ground_truth[0]);
+    let out = run(&sim.records(), config, &sim.extrinsics, start).expect("the run succeeds");
+    let errors = position_errors(&out.estimates, &sim.ground_truth);
+    assert!(errors.len() > 1000, "{} matched estimates", errors.len());
+    errors.iter().map(|(_, e)| e.norm()).fold(0.0, f64::max)
+}
+
+fn exact_directions(mut c: RioConfig) -> RioConfig {
+    c.radar.azimuth_sigma_deg = 0.0;
+    c.radar.elevation_sigma_deg = 0.0;
+    c
+}
+
+#[test]
+fn doppler_only_is_exact_on_noise_free_data() {
+    let sim = clean_flight();
+    assert!(sim.stats.flight_length_m > 10.0);
+    for model in [DopplerModel::PerPoint, DopplerModel::BiasCompensated] {
+        let mut config = exact_directions(RioConfig::default()).ablation(Ablation::DopplerOnly);
+        config.updates.doppler_model = model;
+        let e = max_error(&sim, &config);
+        println!("{model:?}, Doppler only: max error {e:.2e} m over {:.1} m", sim.stats.flight_length_m);
+        assert!(e < 1e-3, "{model:?}: max error {e} m");
+    }
+}
+
+#[test]
+fn trail_updates_stay_within_centimetres_on_noise_free_data() {
+    let sim = clean_flight();
+    let config = exact_directions(RioConfig::default()).ablation(Ablation::NoLandmarks);
+    let e = max_error(&sim, &config);
+    // Measured 1.8 cm: a bound on a known imperfection (see the module comment), so that
+    // a convention error, which gives decimetres, cannot hide in it.
+    println!("trails and Doppler: max error {e:.2e} m");
+    assert!(e < 0.03, "max error {e} m");
+}
