@@ -3,7 +3,7 @@
 //! told that the directions are exact) reproduces the true trajectory to 3e-5 m. Every
 //! frame, sign, time and gravity convention between the simulator and the estimator enters
 //! these runs. The distance updates are not exact even here: docs/rio.md, "Where the error
-//! comes from", has what they add and the likely reason (associations with a neighbouring
+//! comes from", has what they add and a candidate reason (associations with a neighbouring
 //! scatterer when the true one is missed).
 
 use rio::config::DopplerModel;
