@@ -6,7 +6,7 @@
 
 use super::controller::Setpoint;
 use crate::sim::scenario::{MAX_HORIZONTAL_STEP_M, MAX_VERTICAL_STEP_M};
-use crate::sim::{FlatTrajectory, MissionConfig, SegmentTiming, Waypoint};
+use crate::sim::{FlatTrajectory, MissionConfig, Waypoint};
 use sensors::trajectory::Trajectory;
 use serde::{Deserialize, Serialize};
 
@@ -80,17 +80,6 @@ pub struct Mission {
     pub landing: LandingConfig,
 }
 
-/// Segment timing of the flight (the open-loop simulator's).
-fn timing(cruise_speed: f64) -> SegmentTiming {
-    SegmentTiming {
-        cruise_speed,
-        yaw_rate: 0.5,
-        min_segment: 0.3,
-        ramp_acceleration: 0.15,
-        stop_turn: 35f64.to_radians(),
-    }
-}
-
 /// Checks the paper's limits between consecutive waypoints (section V-B).
 pub fn check_spacing(waypoints: &[Waypoint]) -> Result<(), String> {
     for (i, w) in waypoints.windows(2).enumerate() {
@@ -123,7 +112,8 @@ impl Mission {
             waypoints.push(approach);
         }
         check_spacing(&waypoints)?;
-        let trajectory = FlatTrajectory::through(&waypoints, cfg.rest_s, &timing(cfg.cruise_speed_m_s))?;
+        let trajectory =
+            FlatTrajectory::through(&waypoints, cfg.rest_s, &crate::sim::scenario::timing(cfg.cruise_speed_m_s))?;
         Ok(Mission { waypoints, trajectory, landing: landing.clone() })
     }
 

@@ -125,7 +125,8 @@ pub struct Flight {
     pub duration_s: f64,
 }
 
-fn timing(cruise_speed: f64) -> SegmentTiming {
+/// The segment timing of every flight: the open-loop scenarios' and `rio fly`'s.
+pub(crate) fn timing(cruise_speed: f64) -> SegmentTiming {
     SegmentTiming {
         cruise_speed,
         yaw_rate: 0.5,

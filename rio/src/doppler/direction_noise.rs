@@ -37,7 +37,7 @@ const PRIOR_POINTS: f64 = 30.0;
 const TYPICAL_G: f64 = 5e-4;
 
 /// The running fit of `E[r²] = a + κ g`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct DirectionNoiseScale {
     /// Sums of w, w g, w g², w r², w g r² (forgotten per scan).
     n: f64,
@@ -45,12 +45,6 @@ pub struct DirectionNoiseScale {
     gg: f64,
     r: f64,
     gr: f64,
-}
-
-impl Default for DirectionNoiseScale {
-    fn default() -> Self {
-        DirectionNoiseScale { n: 0.0, g: 0.0, gg: 0.0, r: 0.0, gr: 0.0 }
-    }
 }
 
 impl DirectionNoiseScale {

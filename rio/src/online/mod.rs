@@ -23,7 +23,7 @@ pub use output::Output;
 use crate::config::RioConfig;
 use crate::estimator::{RioEstimator, ScanReport};
 use eskf::{FilterError, Result, Time};
-use sensors::imu::{propagate, ImuInit, ImuMatrix, ImuState, IMU_DOF};
+use sensors::imu::{propagate, ImuInit, ImuMatrix, ImuState};
 use sensors::{Extrinsics, ImuSample, RadarScan};
 use std::collections::VecDeque;
 
@@ -202,6 +202,6 @@ impl OnlineEstimator {
 
     fn filter_covariance(&mut self) -> ImuMatrix {
         let p = self.core.imu_covariance();
-        ImuMatrix::from_fn(|i, j| if i < IMU_DOF && j < IMU_DOF { p[(i, j)] } else { 0.0 })
+        ImuMatrix::from_fn(|i, j| p[(i, j)])
     }
 }
