@@ -69,44 +69,16 @@ impl RioEstimator {
             }
         };
         if let (true, Some(inliers)) = (cfg.updates.doppler, &static_points) {
-            let (gyro, sigma, noise) = (self.last_imu.gyro, cfg.radar.doppler_sigma, cfg.radar.point_noise());
             match cfg.updates.doppler_model {
                 DopplerModel::PerPoint => {
+                    let (gyro, sigma) = (self.last_imu.gyro, cfg.radar.doppler_sigma);
                     let mut model = DopplerVelocity::new(&self.imu, self.extrinsics, gyro, inliers, sigma)?;
                     model.probability = cfg.gating.doppler;
-                    model.point_noise = Some(noise);
+                    model.point_noise = Some(cfg.radar.point_noise());
                     report.doppler = counts(&self.filter.update(&model)?);
                 }
                 DopplerModel::BiasCompensated => {
-                    // Compensate by the learnt direction noise (doppler::direction_noise),
-                    // leave out the points its per-point test rejects about the scan's own
-                    // fit, then learn from this scan's residuals.
-                    report.direction_noise_scale = self.direction_noise.scale();
-                    let scaled = noise.with_angles_scaled(report.direction_noise_scale.sqrt());
-                    let gate = eskf::chi2::quantile_cached(cfg.gating.doppler, 1);
-                    let (imu, ext, state) = (&self.imu, self.extrinsics, self.filter.state());
-                    let built = EgoVelocity::from_points(state, imu, ext, gyro, inliers, sigma, &scaled).and_then(
-                        |(model, fit)| {
-                            let kept = self.direction_noise.screen(inliers, &fit.uncompensated, &noise, sigma, gate);
-                            report.doppler.rejected = inliers.len() - kept.len();
-                            if kept.len() == inliers.len() {
-                                Ok((model, fit, kept))
-                            } else {
-                                EgoVelocity::from_points(state, imu, ext, gyro, &kept, sigma, &scaled)
-                                    .map(|(m, f)| (m, f, kept))
-                            }
-                        },
-                    );
-                    match built {
-                        Ok((mut model, fit, kept)) => {
-                            self.direction_noise.observe_fit(&kept, &fit.uncompensated, &noise, sigma);
-                            model.probability = cfg.gating.doppler;
-                            let whole = counts(&self.filter.update(&model)?);
-                            report.doppler.accepted = whole.accepted * kept.len();
-                            report.doppler.rejected += whole.rejected * kept.len();
-                        }
-                        Err(e) => report.warnings.push(format!("no Doppler update: {e}")),
-                    }
+                    self.compensated_doppler_update(inliers, &cfg, &mut report)?;
                 }
             }
         }
@@ -237,6 +209,47 @@ impl RioEstimator {
         report.stages = stages;
         report.processing_s = started.elapsed().as_secs_f64();
         Ok(report)
+    }
+
+    /// The bias-compensated Doppler update (models::EgoVelocity): compensate by the learnt
+    /// direction noise (doppler::direction_noise), leave out the points its per-point test
+    /// rejects about the scan's own fit, update, then learn from this scan's residuals.
+    fn compensated_doppler_update(
+        &mut self,
+        inliers: &[RadarPoint],
+        cfg: &crate::config::RioConfig,
+        report: &mut ScanReport,
+    ) -> Result<()> {
+        let (gyro, sigma, noise) = (self.last_imu.gyro, cfg.radar.doppler_sigma, cfg.radar.point_noise());
+        report.direction_noise_scale = self.direction_noise.scale();
+        let scaled = noise.with_angles_scaled(report.direction_noise_scale.sqrt());
+        let gate = eskf::chi2::quantile_cached(cfg.gating.doppler, 1);
+        let (imu, ext, state) = (&self.imu, self.extrinsics, self.filter.state());
+        let build = |points: &[RadarPoint]| EgoVelocity::from_points(state, imu, ext, gyro, points, sigma, &scaled);
+        let mut screened_out = 0;
+        let built = build(inliers).and_then(|(model, fit)| {
+            let kept = self.direction_noise.screen(inliers, &fit.uncompensated, &noise, sigma, gate);
+            screened_out = inliers.len() - kept.len();
+            if screened_out == 0 {
+                Ok((model, fit, kept))
+            } else {
+                build(&kept).map(|(m, f)| (m, f, kept))
+            }
+        });
+        report.doppler.rejected = screened_out;
+        let (mut model, fit, kept) = match built {
+            Ok(b) => b,
+            Err(e) => {
+                report.warnings.push(format!("no Doppler update: {e}"));
+                return Ok(());
+            }
+        };
+        self.direction_noise.observe_fit(&kept, &fit.uncompensated, &noise, sigma);
+        model.probability = cfg.gating.doppler;
+        let whole = counts(&self.filter.update(&model)?);
+        report.doppler.accepted = whole.accepted * kept.len();
+        report.doppler.rejected += whole.rejected * kept.len();
+        Ok(())
     }
 
     /// Promotes trails detected long enough into the landmark pool, from their newest
