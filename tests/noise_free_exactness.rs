@@ -2,9 +2,9 @@
 //! clutter or aliasing, the Doppler-only estimator (both Doppler models, the compensated one
 //! told that the directions are exact) reproduces the true trajectory to 3e-5 m. Every
 //! frame, sign, time and gravity convention between the simulator and the estimator enters
-//! these runs. The distance updates are not exact even here: docs/rio.md, "Where the error
-//! comes from", has what they add and a candidate reason (associations with a neighbouring
-//! scatterer when the true one is missed).
+//! these runs. The distance updates are exact when every association is right; the radar
+//! cannot always tell a scatterer from its neighbour, which is what the rest of the error
+//! is (docs/rio.md, "Where the error comes from").
 
 use rio::config::DopplerModel;
 use rio::{Ablation, RioConfig};
@@ -12,7 +12,11 @@ use rio_cli::run::{position_errors, run, Start};
 use rio_cli::sim::{simulate, Scenario, SimConfig, Simulation};
 
 fn clean_flight() -> Simulation {
-    let mut cfg = SimConfig::scenario(Scenario::Random, 7);
+    clean_flight_with_seed(7)
+}
+
+fn clean_flight_with_seed(seed: u64) -> Simulation {
+    let mut cfg = SimConfig::scenario(Scenario::Random, seed);
     cfg.random_flight.flight_s = 16.0;
     cfg.random_flight.hover_s = 1.0;
     cfg.noise_free = true;
@@ -57,5 +61,35 @@ fn trail_updates_stay_within_centimetres_on_noise_free_data() {
     // Measured 1.8 cm: a bound on a known imperfection (see the module comment), so that
     // a convention error, which gives decimetres, cannot hide in it.
     println!("trails and Doppler: max error {e:.2e} m");
+    assert!(e < 0.03, "max error {e} m");
+}
+
+/// Landmarks are exact when they are associated with their own scatterer; the radar cannot
+/// always tell (a neighbour inside the gate on the scans where the landmark's scatterer is
+/// missed), and `[landmarks] retire_crowded` retires a landmark once two detections fall
+/// inside its gate. Over eight clean flights: measured median 5 mm, worst 9 cm (seed 7, a
+/// neighbour never detected together with the landmark's own scatterer); without retiring
+/// crowded landmarks: median 4 cm, worst 16 cm.
+#[test]
+fn landmark_updates_are_mostly_exact_on_noise_free_data() {
+    let mut worst: Vec<f64> = (1..=8)
+        .map(|seed| {
+            let sim = clean_flight_with_seed(seed);
+            let e = max_error(&sim, &exact_directions(RioConfig::default()).ablation(Ablation::NoTrails));
+            println!("seed {seed}, landmarks and Doppler: max error {e:.2e} m");
+            e
+        })
+        .collect();
+    worst.sort_by(f64::total_cmp);
+    let median = 0.5 * (worst[3] + worst[4]);
+    assert!(median < 0.01, "median of the largest errors {median} m");
+    assert!(worst[7] < 0.15, "largest error {} m", worst[7]);
+}
+
+#[test]
+fn the_full_estimator_stays_within_centimetres_on_noise_free_data() {
+    let sim = clean_flight();
+    let e = max_error(&sim, &exact_directions(RioConfig::default()));
+    println!("full estimator: max error {e:.2e} m");
     assert!(e < 0.03, "max error {e} m");
 }

@@ -204,6 +204,14 @@ pub struct LandmarkConfig {
     /// and 5 cm, promotes at once).
     pub max_calibration_sigma_deg: f64,
     pub max_calibration_sigma_m: f64,
+    /// Retire a landmark the first time two detections of one scan fall inside its gate.
+    /// Its scatterer then has a neighbour the radar cannot tell from it, and on the scans
+    /// where only the neighbour is detected the range update would use the wrong
+    /// scatterer without any test noticing (the per-scan ambiguity test sees only
+    /// neighbours detected in the same scan). Default true: on simulated flights with
+    /// the scatterers' ids known, it cuts wrong landmark associations from 1–10 % to
+    /// under 2 % (docs/rio.md, "Where the error comes from").
+    pub retire_crowded: bool,
 }
 
 impl Default for LandmarkConfig {
@@ -213,6 +221,7 @@ impl Default for LandmarkConfig {
             max_unseen_scans: None,
             max_calibration_sigma_deg: 5.0,
             max_calibration_sigma_m: 0.1,
+            retire_crowded: true,
         }
     }
 }

@@ -22,10 +22,16 @@ pub struct PointFilterConfig {
     pub min_range: f64,
     /// Largest accepted range, metres. Default 10.0.
     pub max_range: f64,
-    /// Largest accepted |azimuth|, degrees. Default 60.0 (the AWR1843's ±60 deg).
+    /// Largest accepted |azimuth|, degrees, of the *measured* direction. Default 65.0:
+    /// the AWR1843's ±60 deg field of view plus three of its 1.5 deg azimuth sigmas.
+    /// (A gate at the field of view itself would cut the edge detections whose angular
+    /// noise points outwards and keep those whose noise points inwards: a one-sided
+    /// truncation of the direction noise that biases the Doppler velocity along the
+    /// axis the scan spans least; docs/rio.md, "Where the error comes from".)
     /// Points behind the sensor (x < 0) have |azimuth| > 90 deg and fail this gate.
     pub max_abs_azimuth_deg: f64,
-    /// Largest accepted |elevation|, degrees. Default 15.0 (the AWR1843's ±15 deg).
+    /// Largest accepted |elevation|, degrees, of the measured direction. Default 25.0:
+    /// the AWR1843's ±15 deg plus three of its 3 deg elevation sigmas (see the azimuth).
     pub max_abs_elevation_deg: f64,
     /// Smallest accepted intensity, in the driver's units (often dB SNR). Default
     /// None: no intensity gate. Applied only to points that carry an intensity;
@@ -38,8 +44,8 @@ impl Default for PointFilterConfig {
         PointFilterConfig {
             min_range: 0.3,
             max_range: 10.0,
-            max_abs_azimuth_deg: 60.0,
-            max_abs_elevation_deg: 15.0,
+            max_abs_azimuth_deg: 65.0,
+            max_abs_elevation_deg: 25.0,
             min_intensity: None,
         }
     }
@@ -202,12 +208,12 @@ mod tests {
             (spherical(0.31, 0.0, 0.0), Ok(())),
             (spherical(10.01, 0.0, 0.0), Err(PointRejection::OutOfRange)),
             (spherical(9.99, 0.0, 0.0), Ok(())),
-            (spherical(3.0, 60.5, 0.0), Err(PointRejection::OutsideAzimuth)),
-            (spherical(3.0, -60.5, 0.0), Err(PointRejection::OutsideAzimuth)),
-            (spherical(3.0, 59.5, 0.0), Ok(())),
-            (spherical(3.0, 0.0, 15.5), Err(PointRejection::OutsideElevation)),
-            (spherical(3.0, 0.0, -15.5), Err(PointRejection::OutsideElevation)),
-            (spherical(3.0, -59.0, -14.5), Ok(())),
+            (spherical(3.0, 65.5, 0.0), Err(PointRejection::OutsideAzimuth)),
+            (spherical(3.0, -65.5, 0.0), Err(PointRejection::OutsideAzimuth)),
+            (spherical(3.0, 64.5, 0.0), Ok(())),
+            (spherical(3.0, 0.0, 25.5), Err(PointRejection::OutsideElevation)),
+            (spherical(3.0, 0.0, -25.5), Err(PointRejection::OutsideElevation)),
+            (spherical(3.0, -64.0, -24.5), Ok(())),
             (point(-3.0, 0.0, 0.0), Err(PointRejection::OutsideAzimuth)),
         ];
         for (p, expected) in cases {

@@ -75,14 +75,28 @@ fn run(dir: &PathBuf, config: RioConfig) -> Run {
 #[test]
 fn noise_free_flight_is_tracked_to_centimetres() {
     let Some(dir) = data("flight-a-noiseless") else { return };
-    let r = run(&dir, RioConfig::default());
+    let r = run(&dir, exact_radar());
     let max = r.errors.iter().map(|e| e.1).fold(0.0, f64::max);
     let rmse = (r.errors.iter().map(|e| e.1 * e.1).sum::<f64>() / r.errors.len() as f64).sqrt();
     println!(
         "noise-free: {} scans, {:.1} m, final {:.3} m, max {:.3} m, rmse {:.3} m",
         r.scans, r.distance, r.final_error, max, rmse
     );
-    assert!(max < 0.05, "max error {max}");
+    // Measured: 2 mm (with the default radar noise, which this data does not have: 0.3 m).
+    assert!(max < 0.01, "max error {max}");
+}
+
+/// The estimator told what the noise-free recording's radar is: exact directions and
+/// Dopplers (a little Doppler noise is kept so that the clutter, which the noise-free
+/// recording still has, meets a tight gate). With the default 1.5° and 3° the Doppler
+/// update would predict an errors-in-variables attenuation that exact directions do not
+/// have, and drift by decimetres.
+fn exact_radar() -> RioConfig {
+    let mut config = RioConfig::default();
+    config.radar.azimuth_sigma_deg = 0.0;
+    config.radar.elevation_sigma_deg = 0.0;
+    config.radar.doppler_sigma = 0.005;
+    config
 }
 
 #[test]
@@ -120,7 +134,8 @@ fn ablations_on_noise_free_flight() {
         rio::Ablation::NoTrails,
         rio::Ablation::FixedCalibration,
     ] {
-        let r = run(&dir, RioConfig::default().ablation(ab));
+        let config = if name.contains("noiseless") { exact_radar() } else { RioConfig::default() };
+        let r = run(&dir, config.ablation(ab));
         let max = r.errors.iter().map(|e| e.1).fold(0.0, f64::max);
         println!("{ab:?}: final {:.3} m, max {:.3} m", r.final_error, max);
     }

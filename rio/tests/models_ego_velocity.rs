@@ -42,7 +42,7 @@ fn jacobians_over_random_states() {
         let built =
             EgoVelocity::from_points(s.state(), &s.imu, s.extrinsics, gyro, &points(&pos, &dop), 0.1, &awr_noise());
         // Random points may not span three directions: that is an error, not a NaN.
-        let Ok((model, _)) = built else { return Ok(None) };
+        let Ok(model) = built else { return Ok(None) };
         prop_assert!(model.covariance.iter().all(|c| c.is_finite()));
         if model.measured.norm() > 100.0 {
             return Ok(None);
@@ -68,6 +68,21 @@ fn level_filter(velocity: Vector3<f64>) -> (Filter, ImuBlocks, RadarExtrinsics) 
     (f, imu, extrinsics)
 }
 
+/// [`level_filter`] with only the velocity estimated (the rest exact parameters), so that
+/// the truth is a draw from the filter's prior.
+fn velocity_only_filter(velocity: Vector3<f64>) -> (Filter, ImuBlocks, RadarExtrinsics) {
+    let mut f = Filter::new();
+    let imu = ImuBlocks {
+        position: f.add_parameter("position", Vector3::zeros()).unwrap(),
+        orientation: f.add_parameter("orientation", eskf::So3::identity()).unwrap(),
+        velocity: f.add_block("velocity", velocity, &[0.5; 3]).unwrap(),
+        accel_bias: f.add_parameter("accel_bias", Vector3::zeros()).unwrap(),
+        gyro_bias: f.add_parameter("gyro_bias", Vector3::zeros()).unwrap(),
+    };
+    let extrinsics = RadarExtrinsics::add_to(&mut f, &paper_extrinsics(), Calibration::Fixed).unwrap();
+    (f, imu, extrinsics)
+}
+
 /// The radar velocity (radar frame) of the level IMU moving at `v_w` without rotation.
 fn radar_velocity_of(v_w: &Vector3<f64>) -> Vector3<f64> {
     paper_extrinsics().rotation.inverse() * v_w
@@ -85,11 +100,11 @@ fn noise_free_points_measure_the_radar_velocity_exactly() {
     let dopplers: Vec<f64> = positions.iter().map(|p| -p.normalize().dot(&v_r)).collect();
     // Without direction noise there is nothing to compensate: z is the exact v_R.
     let exact = PointNoise::Isotropic { sigma: 0.0 };
-    let (model, comp) =
+    let model =
         EgoVelocity::from_points(f.state(), &imu, ext, Vector3::zeros(), &points(&positions, &dopplers), 0.04, &exact)
             .unwrap();
     assert!((model.measured - v_r).norm() < 1e-12, "{} vs {v_r}", model.measured);
-    assert!((comp.uncompensated - v_r).norm() < 1e-12);
+    assert_eq!(model.attenuation, Matrix3::zeros());
     let lin = model.linearize(f.state()).unwrap();
     assert!(lin.residual.amax() < 1e-12, "residual {}", lin.residual);
 }
@@ -117,7 +132,7 @@ fn noisy_scan(rng: &mut GaussianRng, v_r: &Vector3<f64>, n: usize) -> Vec<RadarP
 }
 
 #[test]
-fn compensation_removes_the_errors_in_variables_bias() {
+fn the_attenuated_prediction_matches_the_scans_and_their_scatter() {
     // Flying forward and down: the radar (pitched 45° down) sees this velocity partly
     // across its narrow elevation span, where noisy directions attenuate the estimate.
     let v_w = Vector3::new(1.0, 0.2, -0.5);
@@ -125,30 +140,63 @@ fn compensation_removes_the_errors_in_variables_bias() {
     let v_r = radar_velocity_of(&v_w);
     let mut rng = GaussianRng::new(11);
     let trials = 2000;
-    let (mut mean_plain, mut mean_comp) = (Vector3::zeros(), Vector3::zeros());
-    let mut errors = Vec::with_capacity(trials);
-    let mut nees = 0.0;
+    let (mut mean_plain, mut mean_compensated) = (Vector3::zeros(), Vector3::zeros());
+    let (mut mean_residual, mut nees) = (Vector3::zeros(), 0.0);
     for _ in 0..trials {
         let scan = noisy_scan(&mut rng, &v_r, 40);
-        let (model, comp) =
+        let model =
             EgoVelocity::from_points(f.state(), &imu, ext, Vector3::zeros(), &scan, 0.04, &awr_noise()).unwrap();
-        mean_plain += comp.uncompensated / trials as f64;
-        mean_comp += model.measured / trials as f64;
-        let e = model.measured - v_r;
+        // The filter's residual at the true state: z − (I − A) v_R.
+        let residual = model.linearize(f.state()).unwrap().residual;
+        let e = Vector3::new(residual[0], residual[1], residual[2]);
+        mean_plain += model.measured / trials as f64;
+        mean_compensated += model.compensated().unwrap() / trials as f64;
+        mean_residual += e / trials as f64;
         nees += (e.transpose() * model.covariance.try_inverse().unwrap() * e)[(0, 0)] / trials as f64;
-        errors.push(e);
     }
-    // The bias in the radar frame's elevation axis (z) is what the compensation is for.
     let plain_bias = mean_plain - v_r;
-    let comp_bias = mean_comp - v_r;
-    eprintln!("v_R {v_r:?}\nplain bias {plain_bias:?}\ncompensated bias {comp_bias:?}\nNEES {nees:.3}");
+    let compensated_bias = mean_compensated - v_r;
+    eprintln!("v_R {v_r:?}\nplain bias {plain_bias:?}\ncompensated bias {compensated_bias:?}\nmean residual {mean_residual:?}\nNEES {nees:.3}");
+    // The plain least squares is attenuated (mostly along radar z, the elevation axis) ...
     assert!(plain_bias.norm() > 0.02, "the plain least squares is biased: {plain_bias:?}");
-    assert!(comp_bias.norm() < 0.4 * plain_bias.norm(), "compensated {comp_bias:?} vs plain {plain_bias:?}");
-    // The stated covariance matches the scatter: the average NEES of a 3-vector is 3
+    // ... by what A predicts: the residual about the attenuated prediction has no bias
+    // beyond its standard error (about 0.06 / sqrt(2000) = 0.0013 m/s along z), ...
+    assert!(mean_residual.norm() < 0.3 * plain_bias.norm(), "residual {mean_residual:?} vs plain {plain_bias:?}");
+    assert!(compensated_bias.norm() < 0.3 * plain_bias.norm(), "{compensated_bias:?} vs plain {plain_bias:?}");
+    // ... and the stated covariance matches its scatter: the average NEES of a 3-vector is 3
     // (2000 trials: its standard error is about 0.055).
-    assert!((2.6..3.5).contains(&nees), "average NEES {nees}");
-    let scatter: Matrix3<f64> = errors.iter().map(|e| e * e.transpose()).sum::<Matrix3<f64>>() / trials as f64;
-    assert!(scatter.trace() > 0.0);
+    assert!((2.7..3.4).contains(&nees), "average NEES {nees}");
+}
+
+/// Fusing many scans in a row keeps the filter honest: the posterior velocity error
+/// matches the posterior covariance. This is what the attenuated prediction is for: a
+/// measurement corrected by `A v̂_R` at the prior would feed part of the prior's error back
+/// as news, and after a few scans claim more certainty along radar z than it has.
+#[test]
+fn sequential_updates_stay_consistent() {
+    let v_w = Vector3::new(1.0, 0.2, -0.5);
+    let v_r = radar_velocity_of(&v_w);
+    let mut rng = GaussianRng::new(5);
+    let (trials, scans) = (300, 30);
+    let mut nees = 0.0;
+    for _ in 0..trials {
+        // A prior drawn from its own covariance (0.5 m/s per axis).
+        let start = v_w + Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 0.5;
+        let (mut f, imu, ext) = velocity_only_filter(start);
+        for _ in 0..scans {
+            let scan = noisy_scan(&mut rng, &v_r, 40);
+            let model =
+                EgoVelocity::from_points(f.state(), &imu, ext, Vector3::zeros(), &scan, 0.04, &awr_noise()).unwrap();
+            f.update_with(&model, eskf::Gating::Off).unwrap();
+        }
+        let e = f.state().get(imu.velocity).unwrap() - v_w;
+        let p = f.covariance_of(&[imu.velocity.into()]).unwrap();
+        let p = Matrix3::from_iterator(p.iter().copied());
+        nees += (e.transpose() * p.try_inverse().unwrap() * e)[(0, 0)] / trials as f64;
+    }
+    // 300 trials: the standard error of the average NEES is about 0.14.
+    eprintln!("average NEES after {scans} scans: {nees:.3}");
+    assert!((2.5..3.5).contains(&nees), "average NEES {nees}");
 }
 
 #[test]

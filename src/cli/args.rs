@@ -89,8 +89,10 @@ pub struct MontecarloArgs {
     /// replaced by each run's).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Estimator settings, a TOML file of rio::RioConfig (as `rio run --config`); each
-    /// variant applies its ablation to them. Default: the built-in settings.
+    /// Estimator settings, a TOML file of rio::RioConfig (as `rio run --config`), used as
+    /// they are; each variant applies its ablation to them. Default: the built-in settings
+    /// with the simulated sensors' noise (IMU densities and random walks, radar sigmas),
+    /// as a consistency test needs.
     #[arg(long, value_name = "FILE")]
     pub estimator_config: Option<PathBuf>,
     /// Output folder for montecarlo.json and montecarlo_nees.csv.
@@ -146,7 +148,9 @@ pub struct RunArgs {
     pub input: Option<PathBuf>,
 
     /// Estimator settings, a TOML file of rio::RioConfig (every key optional; unknown keys are
-    /// errors). Default: the built-in settings (docs/rio.md).
+    /// errors). Default: the built-in settings (docs/rio.md); on simulated data (the built-in
+    /// flight, or a dataset with the sim_config.toml of `rio simulate`) with the simulated
+    /// sensors' noise.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
 

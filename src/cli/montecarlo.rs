@@ -38,6 +38,7 @@ pub fn montecarlo_command(args: &MontecarloArgs) -> CliResult<()> {
         runs: args.runs as usize,
         seed_start: args.seed_start,
         variants: if args.ablations { ABLATIONS.to_vec() } else { vec![Ablation::Full] },
+        match_sensor_noise: args.estimator_config.is_none(),
         ..MonteCarloConfig::default()
     };
     create_dir(&args.out)?;

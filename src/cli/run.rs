@@ -10,7 +10,7 @@ use super::summary::{summary, SummaryInput};
 use rio::RioConfig;
 use rio_cli::mavlink::{Bridge, BridgeConfig, GyroCursor, UdpSink};
 use rio_cli::run::{run_with_hooks, Start};
-use rio_cli::sim::{simulate, SimConfig};
+use rio_cli::sim::{matched_estimator_config, simulate, SimConfig};
 use sensors::io::{open_recording, read_calibration, RosReadOptions};
 use sensors::{Extrinsics, Record, StampedPose};
 use std::path::{Path, PathBuf};
@@ -33,8 +33,8 @@ struct Input {
     source: String,
     prepare: (&'static str, f64),
     read_warnings: Vec<String>,
-    /// The simulated radar's unambiguous Doppler velocity, m/s, where the data is simulated.
-    sim_unambiguous_velocity: Option<f64>,
+    /// The simulator's settings, where the data is simulated here.
+    sim: Option<SimConfig>,
 }
 
 /// Runs `rio run` with `args`.
@@ -48,10 +48,16 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
         None => simulated(args)?,
         Some(path) => recording(path, args)?,
     };
-    // The simulated radar aliases Dopplers like a configured AWR1843; unless the
-    // configuration says otherwise, the estimator is told its limit.
-    if config.doppler_unwrap.unambiguous_velocity.is_none() {
-        config.doppler_unwrap.unambiguous_velocity = input.sim_unambiguous_velocity;
+    if let Some(sim) = &input.sim {
+        if args.config.is_none() {
+            // The built-in flight's sensors are known exactly: the estimator is told their
+            // noise (src/sim/matched.rs), as a consistency test needs.
+            config = matched_estimator_config(sim, config);
+        } else if config.doppler_unwrap.unambiguous_velocity.is_none() {
+            // The simulated radar aliases Dopplers like a configured AWR1843; unless the
+            // configuration says otherwise, the estimator is told its limit.
+            config.doppler_unwrap.unambiguous_velocity = Some(sim.radar.max_unambiguous_velocity_m_s);
+        }
     }
     let where_ = args.input.as_ref().map_or_else(|| "the simulated flight".to_string(), |p| p.display().to_string());
     let imu_samples = input.records.iter().filter(|r| matches!(r, Record::Imu(_))).count();
@@ -192,7 +198,7 @@ fn simulated(args: &RunArgs) -> CliResult<Input> {
         source: format!("simulated mission (seed {})", sim_config.seed),
         prepare: ("simulation", prepare_s),
         read_warnings: Vec::new(),
-        sim_unambiguous_velocity: Some(sim_config.radar.max_unambiguous_velocity_m_s),
+        sim: Some(sim_config),
     })
 }
 
@@ -254,12 +260,8 @@ fn recording(path: &Path, args: &RunArgs) -> CliResult<Input> {
     let gt_file = folder.join(DATASET_GROUND_TRUTH);
     let truth_file = (path.is_dir() && !truth.is_empty() && gt_file.is_file()).then_some(gt_file);
     let sim_config = folder.join(SIM_CONFIG);
-    let sim_unambiguous_velocity = if sim_config.is_file() {
-        let c = SimConfig::from_toml_file(&sim_config)?;
-        Some(c.radar.max_unambiguous_velocity_m_s)
-    } else {
-        None
-    };
+    // Written by `rio simulate`: the simulator's settings say what the sensors are.
+    let sim = if sim_config.is_file() { Some(SimConfig::from_toml_file(&sim_config)?) } else { None };
     Ok(Input {
         records,
         truth,
@@ -269,6 +271,6 @@ fn recording(path: &Path, args: &RunArgs) -> CliResult<Input> {
         source: path.display().to_string(),
         prepare: ("reading", prepare_s),
         read_warnings: reader.report().warnings.iter().map(|w| format!("{w:?}")).collect(),
-        sim_unambiguous_velocity,
+        sim,
     })
 }

@@ -2,7 +2,7 @@
 
 use crate::eval::{evaluate_with_covariances, from_estimates, nees, EvalOptions, Metrics, PoseCovariance};
 use crate::run::{run, Estimate, Start};
-use crate::sim::{simulate, SimConfig};
+use crate::sim::{matched_estimator_config, simulate, SimConfig};
 use rio::{Ablation, RioConfig};
 use sensors::StampedPose;
 use serde::Serialize;
@@ -20,6 +20,10 @@ pub struct MonteCarloConfig {
     pub variants: Vec<Ablation>,
     /// Two-sided confidence of the NEES consistency test (0.95).
     pub confidence: f64,
+    /// Give the estimator the simulated sensors' noise (sim::matched_estimator_config);
+    /// otherwise `estimator` is used as it is, told only the radar's aliasing limit if it
+    /// has none.
+    pub match_sensor_noise: bool,
 }
 
 impl Default for MonteCarloConfig {
@@ -31,6 +35,7 @@ impl Default for MonteCarloConfig {
             seed_start: 1,
             variants: vec![Ablation::Full],
             confidence: 0.95,
+            match_sensor_noise: true,
         }
     }
 }
@@ -89,9 +94,11 @@ pub fn run_seed(config: &MonteCarloConfig, seed: u64, progress: &(dyn Fn() + Syn
         .variants
         .iter()
         .map(|&variant| {
+            // As `rio run` does for simulated data.
             let mut estimator = config.estimator.clone().ablation(variant);
-            // As `rio run` does for simulated data: the estimator knows the radar's aliasing limit.
-            if estimator.doppler_unwrap.unambiguous_velocity.is_none() {
+            if config.match_sensor_noise {
+                estimator = matched_estimator_config(&sim_config, estimator);
+            } else if estimator.doppler_unwrap.unambiguous_velocity.is_none() {
                 estimator.doppler_unwrap.unambiguous_velocity = Some(sim_config.radar.max_unambiguous_velocity_m_s);
             }
             let start = Start::Rest { reference: truth.first().copied() };

@@ -1,3 +1,3 @@
-pub mod direction_noise;
 pub mod ransac;
+pub mod screen;
 pub mod unwrap;

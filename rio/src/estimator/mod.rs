@@ -57,8 +57,6 @@ pub struct RioEstimator {
     warnings: Vec<String>,
     /// Smoothed wall time of the trail stage, s (the budget's look-ahead).
     trail_stage_s: f64,
-    /// How noisy the detections' directions are against the configuration.
-    direction_noise: crate::doppler::direction_noise::DirectionNoiseScale,
 }
 
 impl RioEstimator {
@@ -93,7 +91,6 @@ impl RioEstimator {
             scan_index: 0,
             warnings: Vec::new(),
             trail_stage_s: 0.0,
-            direction_noise: Default::default(),
         })
     }
 

@@ -56,11 +56,11 @@ pub struct ScanReport {
     pub landmarks: usize,
     pub promoted: usize,
     pub retired: usize,
+    /// Of `retired`: landmarks retired because two detections fell inside their gate
+    /// (`[landmarks] retire_crowded`).
+    pub retired_crowded: usize,
     pub clones: usize,
     pub budget: BudgetSkips,
-    /// The learnt ratio of true to configured angular noise variance used by the
-    /// bias-compensated Doppler update (doppler::direction_noise); 1 otherwise.
-    pub direction_noise_scale: f64,
     /// Wall time spent on the scan, seconds.
     pub processing_s: f64,
     /// The same, per stage.

@@ -3,6 +3,7 @@
 use super::{LandmarkTrack, RioEstimator, ScanReport, UpdateCounts};
 use crate::config::DopplerModel;
 use crate::doppler::ransac::estimate_ego_velocity;
+use crate::doppler::screen::screen;
 use crate::doppler::unwrap::unwrap_points;
 use crate::matching::associate::{associate, UncertainPoint};
 use crate::models::doppler::radar_velocity;
@@ -25,8 +26,7 @@ impl RioEstimator {
     pub(super) fn process_scan(&mut self, scan: &RadarScan) -> Result<ScanReport> {
         let started = Instant::now();
         self.scan_index += 1;
-        let mut report =
-            ScanReport { t: scan.t, points_in: scan.points.len(), direction_noise_scale: 1.0, ..ScanReport::default() };
+        let mut report = ScanReport { t: scan.t, points_in: scan.points.len(), ..ScanReport::default() };
         let cfg = self.config.clone();
 
         let filtered = filter_points(&scan.points, &cfg.preprocess);
@@ -111,12 +111,18 @@ impl RioEstimator {
                 let (point, covariance) = self.landmark_prediction(*id)?;
                 predictions.push(UncertainPoint { point, covariance: covariance + prediction_cov });
             }
-            let pairs = associate(&predictions, &uncertain, gate, cfg.trails.ambiguity_margin);
+            let found = associate(&predictions, &uncertain, gate, cfg.trails.ambiguity_margin);
+            let crowded = |l: usize| cfg.landmarks.retire_crowded && found.crowded[l];
+            let pairs: Vec<(usize, usize)> = found.pairs.iter().copied().filter(|&(l, _)| !crowded(l)).collect();
             let observations: Vec<LandmarkObservation> = pairs
                 .iter()
                 .map(|&(l, d)| LandmarkObservation { landmark: ids[l], range: detections[d].position.norm() })
                 .collect();
-            for &(l, d) in &pairs {
+            for &(l, d) in &found.pairs {
+                // A crowded landmark's detection is left to the trails, as any unmatched one.
+                if crowded(l) {
+                    continue;
+                }
                 taken[d] = true;
                 if let Some(track) = self.landmarks.payload_mut(ids[l]) {
                     track.last_seen = self.scan_index;
@@ -127,6 +133,13 @@ impl RioEstimator {
                 let mut model = LandmarkDistance::new(current, self.extrinsics, observations, cfg.radar.range_sigma)?;
                 model.probability = cfg.gating.landmark;
                 report.landmark = counts(&self.filter.update(&model)?);
+            }
+            for (l, id) in ids.iter().enumerate() {
+                if crowded(l) {
+                    self.landmarks.remove(&mut self.filter, *id)?;
+                    report.retired += 1;
+                    report.retired_crowded += 1;
+                }
             }
         }
 
@@ -152,7 +165,7 @@ impl RioEstimator {
             predicted_trails.push(index);
         }
         let free_uncertain: Vec<UncertainPoint> = free.iter().map(|&i| uncertain[i]).collect();
-        let pairs = associate(&predictions, &free_uncertain, gate, cfg.trails.ambiguity_margin);
+        let pairs = associate(&predictions, &free_uncertain, gate, cfg.trails.ambiguity_margin).pairs;
         let mut observations = Vec::new();
         let mut matches = Vec::with_capacity(pairs.len());
         let mut matched_detection = vec![false; free.len()];
@@ -188,7 +201,7 @@ impl RioEstimator {
         }
         if let Some(max_unseen) = cfg.landmarks.max_unseen_scans {
             let now = self.scan_index;
-            report.retired = self.landmarks.retain(&mut self.filter, |_, t| now - t.last_seen <= max_unseen)?;
+            report.retired += self.landmarks.retain(&mut self.filter, |_, t| now - t.last_seen <= max_unseen)?;
         }
         self.finish_scan(report, stages, started, lap)
     }
@@ -211,9 +224,9 @@ impl RioEstimator {
         Ok(report)
     }
 
-    /// The bias-compensated Doppler update (models::EgoVelocity): compensate by the learnt
-    /// direction noise (doppler::direction_noise), leave out the points its per-point test
-    /// rejects about the scan's own fit, update, then learn from this scan's residuals.
+    /// The bias-compensated Doppler update (models::EgoVelocity): leave out the points that
+    /// fail the per-point test about the scan's own fit (doppler::screen), then update
+    /// with the rest compressed into one radar-velocity measurement.
     fn compensated_doppler_update(
         &mut self,
         inliers: &[RadarPoint],
@@ -221,34 +234,31 @@ impl RioEstimator {
         report: &mut ScanReport,
     ) -> Result<()> {
         let (gyro, sigma, noise) = (self.last_imu.gyro, cfg.radar.doppler_sigma, cfg.radar.point_noise());
-        report.direction_noise_scale = self.direction_noise.scale();
-        let scaled = noise.with_angles_scaled(report.direction_noise_scale.sqrt());
         let gate = eskf::chi2::quantile_cached(cfg.gating.doppler, 1);
         let (imu, ext, state) = (&self.imu, self.extrinsics, self.filter.state());
-        let build = |points: &[RadarPoint]| EgoVelocity::from_points(state, imu, ext, gyro, points, sigma, &scaled);
+        let build = |points: &[RadarPoint]| EgoVelocity::from_points(state, imu, ext, gyro, points, sigma, &noise);
         let mut screened_out = 0;
-        let built = build(inliers).and_then(|(model, fit)| {
-            let kept = self.direction_noise.screen(inliers, &fit.uncompensated, &noise, sigma, gate);
+        let built = build(inliers).and_then(|first| {
+            let kept = screen(inliers, &first.measured, &noise, sigma, gate);
             screened_out = inliers.len() - kept.len();
             if screened_out == 0 {
-                Ok((model, fit, kept))
+                Ok((first, kept.len()))
             } else {
-                build(&kept).map(|(m, f)| (m, f, kept))
+                build(&kept).map(|m| (m, kept.len()))
             }
         });
         report.doppler.rejected = screened_out;
-        let (mut model, fit, kept) = match built {
+        let (mut model, kept) = match built {
             Ok(b) => b,
             Err(e) => {
                 report.warnings.push(format!("no Doppler update: {e}"));
                 return Ok(());
             }
         };
-        self.direction_noise.observe_fit(&kept, &fit.uncompensated, &noise, sigma);
         model.probability = cfg.gating.doppler;
         let whole = counts(&self.filter.update(&model)?);
-        report.doppler.accepted = whole.accepted * kept.len();
-        report.doppler.rejected += whole.rejected * kept.len();
+        report.doppler.accepted = whole.accepted * kept;
+        report.doppler.rejected += whole.rejected * kept;
         Ok(())
     }
 

@@ -26,6 +26,17 @@ pub fn mahalanobis2(a: &UncertainPoint, b: &UncertainPoint) -> f64 {
     }
 }
 
+/// What [`associate`] found.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Association {
+    /// `(prediction index, detection index)`, one-to-one, sorted.
+    pub pairs: Vec<(usize, usize)>,
+    /// Per prediction: two or more detections fell inside its gate. Its scatterer has a
+    /// neighbour the radar cannot tell from it at this noise level, whether or not a pair
+    /// was made this time.
+    pub crowded: Vec<bool>,
+}
+
 /// Pairs `(prediction index, detection index)`, one-to-one, each within `gate`
 /// (a squared Mahalanobis distance, e.g. the chi-squared 0.99 quantile with 3 DOF).
 ///
@@ -34,14 +45,16 @@ pub fn mahalanobis2(a: &UncertainPoint, b: &UncertainPoint) -> f64 {
 /// prediction, or another prediction for the same detection. A radar misses many
 /// detections from scan to scan; without this test a trail whose scatterer was not
 /// detected is matched to a neighbouring one, and a range-only update cannot tell.
+/// The test can only see neighbours detected in the same scan; the `crowded` flags let
+/// the caller remember them (the estimator retires a crowded landmark).
 pub fn associate(
     predictions: &[UncertainPoint],
     detections: &[UncertainPoint],
     gate: f64,
     ambiguity_margin: f64,
-) -> Vec<(usize, usize)> {
+) -> Association {
     if predictions.is_empty() || detections.is_empty() {
-        return Vec::new();
+        return Association { pairs: Vec::new(), crowded: vec![false; predictions.len()] };
     }
     // Exact Euclidean pre-gate: Δᵀ C⁻¹ Δ ≥ |Δ|² / λ_max(C) ≥ |Δ|² / tr(C), so a pair with
     // |Δ|² > (gate + margin) tr(C) can neither pass the gate nor rival a pair that does.
@@ -61,8 +74,7 @@ pub fn associate(
         .collect();
     let cols = detections.len();
     let rows = predictions.len();
-    let pairs = assign_by_components(rows, cols, gate, &costs);
-    pairs
+    let pairs = assign_by_components(rows, cols, gate, &costs)
         .into_iter()
         .filter(|&(r, c)| {
             let best = costs[r * cols + c];
@@ -70,7 +82,10 @@ pub fn associate(
             let rival_prediction = (0..rows).filter(|&k| k != r).any(|k| costs[k * cols + c] < best + ambiguity_margin);
             !(rival_detection || rival_prediction)
         })
-        .collect()
+        .collect();
+    let crowded =
+        (0..rows).map(|r| costs[r * cols..(r + 1) * cols].iter().filter(|&&c| c <= gate).count() >= 2).collect();
+    Association { pairs, crowded }
 }
 
 /// The Hungarian assignment, solved separately on each connected component of the
@@ -132,9 +147,9 @@ mod tests {
     fn nearest_consistent_pairs_within_the_gate() {
         let preds = [up(1.0, 0.0, 0.05), up(2.0, 0.0, 0.05), up(9.0, 9.0, 0.05)];
         let dets = [up(2.02, 0.0, 0.05), up(1.01, 0.01, 0.05), up(5.0, 5.0, 0.05)];
-        let mut pairs = associate(&preds, &dets, eskf::chi2::quantile(0.99, 3), 0.0);
-        pairs.sort();
-        assert_eq!(pairs, vec![(0, 1), (1, 0)]);
+        let found = associate(&preds, &dets, eskf::chi2::quantile(0.99, 3), 0.0);
+        assert_eq!(found.pairs, vec![(0, 1), (1, 0)]);
+        assert_eq!(found.crowded, vec![false; 3]);
     }
 
     /// Solving per component gives the same pairs as one Hungarian on the whole matrix.
@@ -162,7 +177,21 @@ mod tests {
         // Two detections equally close to one prediction: neither is trusted.
         let preds = [up(1.0, 0.0, 0.1)];
         let dets = [up(1.05, 0.0, 0.1), up(0.95, 0.0, 0.1)];
-        assert!(associate(&preds, &dets, 11.3, 2.0).is_empty());
-        assert_eq!(associate(&preds, &dets, 11.3, 0.0).len(), 1);
+        let strict = associate(&preds, &dets, 11.3, 2.0);
+        assert!(strict.pairs.is_empty());
+        assert_eq!(strict.crowded, vec![true]);
+        let lax = associate(&preds, &dets, 11.3, 0.0);
+        assert_eq!(lax.pairs.len(), 1);
+        assert_eq!(lax.crowded, vec![true], "crowded whether or not a pair was made");
+    }
+
+    #[test]
+    fn a_neighbour_outside_the_gate_does_not_crowd() {
+        let preds = [up(1.0, 0.0, 0.05)];
+        let dets = [up(1.01, 0.0, 0.05), up(2.0, 0.0, 0.05)];
+        let found = associate(&preds, &dets, 11.3, 2.0);
+        assert_eq!(found.pairs, vec![(0, 0)]);
+        assert_eq!(found.crowded, vec![false]);
+        assert_eq!(associate(&preds, &[], 11.3, 2.0), Association { pairs: vec![], crowded: vec![false] });
     }
 }

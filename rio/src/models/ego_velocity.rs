@@ -1,6 +1,6 @@
 //! The scan's Doppler velocities compressed into one measurement of the radar's velocity,
-//! with the errors-in-variables bias of noisy directions removed (docs/rio-models.md,
-//! "Bias-compensated Doppler update").
+//! with the errors-in-variables attenuation of noisy directions in its prediction
+//! (docs/rio-models.md, "Bias-compensated Doppler update").
 
 use super::doppler::{radar_velocity, DopplerPoint, RadarVelocity};
 use super::{check_sigma, PointNoise, RadarExtrinsics, DEFAULT_GATE_PROBABILITY};
@@ -11,35 +11,33 @@ use sensors::RadarPoint;
 
 const NAME: &str = "radar ego-velocity";
 
-/// The radar velocity `v_R` (radar frame) measured by a scan's static points:
+/// The radar velocity `v_R` (radar frame) as a scan's static points measure it, with the
+/// attenuation that noisy directions cause modelled rather than corrected:
 ///
 /// ```text
-/// z = v_R + n,   v_R = R_IRᵀ (R_WIᵀ v_W + (ω̃ − b_g) × t_IR)
-/// ```
-///
-/// `z` solves the Doppler equations `d_i = −u_iᵀ v_R` (eq. 7) of all points in one
-/// weighted least-squares problem. With exact directions that is the per-point update
-/// of [`DopplerVelocity`](super::DopplerVelocity), compressed. With noisy directions
-/// `ũ_i = u_i + e_i` (`E[e eᵀ] = Σ_u,i`) the normal matrix `Λ = Σ ũ ũᵀ / σ_i²` is too
-/// large by `S = Σ Σ_u,i / σ_i²` on average, which shrinks the estimate towards zero in
-/// the directions the scan spans least (elevation for a radar with a 30° vertical field
-/// of view and 3° elevation noise): the classic errors-in-variables attenuation. The
-/// bias-compensated least squares would solve with `Λ − S`; inverting that noisy,
-/// weaker matrix per scan trades the bias for variance and a higher-order bias. The
-/// filter knows the velocity well already, so the correction is evaluated at the
-/// prior's radar velocity `v̂_R` instead, keeping the information `Λ`:
-///
-/// ```text
-/// z = Λ⁻¹ (b + S v̂_R),   b = −Σ ũ_i d_i / σ_i²,   R = Λ⁻¹
+/// z = Λ⁻¹ b = (I − A) v_R + n,   n ~ N(0, Λ⁻¹),   v_R = R_IRᵀ (R_WIᵀ v_W + (ω̃ − b_g) × t_IR)
+/// Λ = Σ ũ_i ũ_iᵀ / σ_i²,   b = −Σ ũ_i d_i / σ_i²,   A = Λ⁻¹ S,   S = Σ Σ_u,i / σ_i²
 /// σ_i² = σ_d² + v̂_Rᵀ Σ_u,i v̂_R,   Σ_u,i = (I − ũ ũᵀ) Σ_r,i (I − ũ ũᵀ) / |r_i|²
 /// ```
 ///
-/// (`E[b] = (E[Λ] − S) v_R`, so `E[z] = v_R` to first order in `v̂_R − v_R`). The weights
-/// and the correction are fixed at the prior, so `z` is a constant of the update.
-/// Jacobians of `h = v_R` (docs/rio-models.md):
+/// `z` is the weighted least-squares solution of the Doppler equations `d_i = −u_iᵀ v_R`
+/// (eq. 7) of all points: with exact directions, the per-point update of
+/// [`DopplerVelocity`](super::DopplerVelocity) compressed into one 3-vector. With noisy
+/// directions `ũ_i = u_i + e_i` (`E[e eᵀ] = Σ_u,i`) the normal matrix is too large by `S`
+/// on average, and `E[z] = Λ⁻¹ (Λ − S) v_R = (I − A) v_R`: the classic errors-in-variables
+/// attenuation, strongest in the direction the scan spans least (elevation for a radar
+/// with a 30° vertical field of view and 3° elevation noise, where `A` reaches about 0.2).
+/// The model predicts that attenuated value, `h(x) = (I − A) v_R(x)`, so the measurement
+/// is a function of the scan alone and its sensitivity to the state is the true one.
+/// (Correcting `z` by `A v̂_R` at the prior instead would feed a fraction `A` of the
+/// prior's error back as if it were new information, which makes the filter
+/// overconfident along the weak direction.) The weights `σ_i²` are evaluated at the
+/// prior's radar velocity `v̂_R` and, like `A`, are constants of the update.
+/// Jacobians (docs/rio-models.md, "Ego-velocity update"), each times `(I − A)`:
 ///
 /// ```text
-/// H_v = R_IRᵀ R_WIᵀ    H_θ = R_IRᵀ [R_WIᵀ v_W]×    H_bg = R_IRᵀ [t_IR]×    H_t = R_IRᵀ [ω̃ − b_g]×    H_RIR = [v_R]×
+/// ∂v_R/∂v = R_IRᵀ R_WIᵀ    ∂v_R/∂θ = R_IRᵀ [R_WIᵀ v_W]×    ∂v_R/∂b_g = R_IRᵀ [t_IR]×
+/// ∂v_R/∂t = R_IRᵀ [ω̃ − b_g]×    ∂v_R/∂R_IR = [v_R]×
 /// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct EgoVelocity {
@@ -49,19 +47,14 @@ pub struct EgoVelocity {
     pub extrinsics: RadarExtrinsics,
     /// `ω̃`: the gyroscope reading at the scan time (IMU frame), rad/s.
     pub gyro: Vector3<f64>,
-    /// The measured radar velocity `z`, radar frame, m/s.
+    /// The scan's least-squares radar velocity `z`, radar frame, m/s (attenuated).
     pub measured: Vector3<f64>,
-    /// Its covariance `R`.
+    /// Its covariance `R = Λ⁻¹`.
     pub covariance: Matrix3<f64>,
+    /// The errors-in-variables attenuation `A = Λ⁻¹ S` (zero for exact directions).
+    pub attenuation: Matrix3<f64>,
     /// Chi-squared probability of the gate on the whole 3-vector.
     pub probability: f64,
-}
-
-/// What [`EgoVelocity::from_points`] compensated.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Compensation {
-    /// `z` without the compensation (the plain weighted least squares), m/s.
-    pub uncompensated: Vector3<f64>,
 }
 
 impl EgoVelocity {
@@ -77,7 +70,7 @@ impl EgoVelocity {
         points: impl IntoIterator<Item = &'a RadarPoint>,
         sigma: f64,
         point_noise: &PointNoise,
-    ) -> Result<(Self, Compensation)> {
+    ) -> Result<Self> {
         check_sigma(NAME, "doppler sigma", sigma)?;
         if !gyro.iter().all(|w| w.is_finite()) {
             return Err(FilterError::model(NAME, format!("gyroscope reading {gyro:?} is not finite")));
@@ -106,19 +99,24 @@ impl EgoVelocity {
         let covariance =
             eig.eigenvectors * Matrix3::from_diagonal(&eig.eigenvalues.map(|l| 1.0 / l)) * eig.eigenvectors.transpose();
         let covariance = 0.5 * (covariance + covariance.transpose());
-        let uncompensated = covariance * rhs;
-        let measured = uncompensated + covariance * spurious * v_hat;
-        let model = EgoVelocity {
+        Ok(EgoVelocity {
             velocity: imu.velocity,
             orientation: imu.orientation,
             gyro_bias: imu.gyro_bias,
             extrinsics,
             gyro,
-            measured,
+            measured: covariance * rhs,
             covariance,
+            attenuation: covariance * spurious,
             probability: DEFAULT_GATE_PROBABILITY,
-        };
-        Ok((model, Compensation { uncompensated }))
+        })
+    }
+
+    /// The scan's radar velocity with the attenuation undone, `(I − A)⁻¹ z` (unbiased to
+    /// first order; its covariance is larger than `R`). For reports and plots; the
+    /// update uses `z` and the attenuated prediction. None if `I − A` is singular.
+    pub fn compensated(&self) -> Option<Vector3<f64>> {
+        (Matrix3::identity() - self.attenuation).try_inverse().map(|m| m * self.measured)
     }
 }
 
@@ -138,13 +136,14 @@ impl MeasurementModel for EgoVelocity {
     fn linearize(&self, state: &State) -> Result<Linearization> {
         let v =
             RadarVelocity::at(state, self.velocity, self.orientation, self.gyro_bias, &self.extrinsics, &self.gyro)?;
+        let kept = Matrix3::identity() - self.attenuation;
         let mut lin = Linearization::new(3);
-        lin.residual.copy_from_slice((self.measured - v.value).as_slice());
-        lin.set_jacobian(self.velocity, 0, &v.d_velocity);
-        lin.set_jacobian(self.orientation, 0, &v.d_orientation);
-        lin.set_jacobian(self.gyro_bias, 0, &v.d_gyro_bias);
-        lin.set_jacobian(self.extrinsics.translation, 0, &v.d_translation);
-        lin.set_jacobian(self.extrinsics.rotation, 0, &v.d_rotation);
+        lin.residual.copy_from_slice((self.measured - kept * v.value).as_slice());
+        lin.set_jacobian(self.velocity, 0, &(kept * v.d_velocity));
+        lin.set_jacobian(self.orientation, 0, &(kept * v.d_orientation));
+        lin.set_jacobian(self.gyro_bias, 0, &(kept * v.d_gyro_bias));
+        lin.set_jacobian(self.extrinsics.translation, 0, &(kept * v.d_translation));
+        lin.set_jacobian(self.extrinsics.rotation, 0, &(kept * v.d_rotation));
         lin.set_noise_block(0, &self.covariance);
         Ok(lin)
     }

@@ -22,7 +22,7 @@ pub mod landmark_init;
 pub mod trail_distance;
 
 pub use doppler::{DopplerPoint, DopplerVelocity};
-pub use ego_velocity::{direction_covariance, Compensation, EgoVelocity};
+pub use ego_velocity::{direction_covariance, EgoVelocity};
 pub use extrinsics::{Calibration, RadarExtrinsics};
 pub use landmark_distance::{LandmarkDistance, LandmarkObservation};
 pub use landmark_init::{initialize_landmark, LandmarkInit};
@@ -98,19 +98,6 @@ pub enum PointNoise {
 }
 
 impl PointNoise {
-    /// The same noise with its angular sigmas multiplied by `factor` (an isotropic
-    /// sigma as a whole: its tangential part is its angular noise).
-    pub fn with_angles_scaled(&self, factor: f64) -> PointNoise {
-        match *self {
-            PointNoise::Isotropic { sigma } => PointNoise::Isotropic { sigma: sigma * factor },
-            PointNoise::Spherical(s) => PointNoise::Spherical(SphericalSigmas {
-                azimuth: s.azimuth * factor,
-                elevation: s.elevation * factor,
-                ..s
-            }),
-        }
-    }
-
     /// The 3x3 covariance of the detection at `point` (radar frame).
     pub fn covariance(&self, point: &Vector3<f64>) -> Result<Matrix3<f64>> {
         match self {
