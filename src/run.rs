@@ -1,6 +1,7 @@
 //! Running the estimator over a time-ordered stream of records, with what the
 //! summary, the metrics and the plots need.
 
+use crate::eval::PoseCovariance;
 use eskf::Time;
 use rio::{OnlineEstimator, RioConfig, ScanReport};
 use sensors::imu::{init_from_rest, init_from_state, ImuInit, ImuNoise, ImuState, InitSigmas, RestInitConfig};
@@ -79,13 +80,19 @@ fn initial_state(records: &[Record], start: Start, filter_noise: &ImuNoise) -> e
 pub struct Estimate {
     pub t: Time,
     pub state: ImuState,
-    /// Position and orientation standard deviations, m and rad.
-    pub position_sigma: [f64; 3],
-    pub orientation_sigma: [f64; 3],
+    /// Position and orientation covariance blocks (m², rad²; orientation in the body frame).
+    pub covariance: PoseCovariance,
     /// Diagonal of the IMU error-state covariance [δp, δθ, δv, δb_a, δb_g].
     pub imu_variance: [f64; 15],
     /// The radar-to-IMU extrinsics estimated at this time.
     pub extrinsics: Extrinsics,
+}
+
+impl Estimate {
+    /// Position standard deviations per axis, m.
+    pub fn position_sigma(&self) -> [f64; 3] {
+        std::array::from_fn(|k| self.covariance.position[(k, k)].max(0.0).sqrt())
+    }
 }
 
 /// Everything one run produced.
@@ -155,12 +162,11 @@ pub fn run_with_hooks(
                     continue; // the sample was skipped (the warning says why)
                 }
                 let cov = est.latest_covariance();
-                let sd = |i: usize| cov[(i, i)].max(0.0).sqrt();
+                let block = |k: usize| nalgebra::Matrix3::from_fn(|i, j| cov[(k + i, k + j)]);
                 let estimate = Estimate {
                     t: s.t,
                     state: latest.state,
-                    position_sigma: [sd(0), sd(1), sd(2)],
-                    orientation_sigma: [sd(3), sd(4), sd(5)],
+                    covariance: PoseCovariance { position: block(0), orientation: block(3) },
                     imu_variance: std::array::from_fn(|k| cov[(k, k)]),
                     extrinsics: est.filter().extrinsics(),
                 };

@@ -5,6 +5,7 @@
 use eskf::Time;
 use nalgebra::{UnitQuaternion, Vector3};
 use plotters::style::RGBColor;
+use rio_cli::eval::PoseCovariance;
 use rio_cli::report::{self, Chart, Panel, Plot, PlotInputs, Series};
 use rio_cli::run::{Estimate, RunOutput};
 use sensors::imu::ImuState;
@@ -22,8 +23,7 @@ fn estimate(k: usize, sigma: f64) -> Estimate {
             b_a: Vector3::zeros(),
             b_g: Vector3::zeros(),
         },
-        position_sigma: [sigma; 3],
-        orientation_sigma: [0.01; 3],
+        covariance: PoseCovariance::from_sigmas([sigma; 3], [0.01; 3]),
         imu_variance: [sigma * sigma; 15],
         extrinsics: Extrinsics {
             translation: Vector3::new(0.1, 0.0, -0.02 * a),

@@ -112,13 +112,13 @@ pub fn evaluate_with_covariances(
     evaluate_inner(estimate, truth, Some(covariances), options)
 }
 
-/// The poses and diagonal covariances of the estimator's output, aligned index by index.
+/// The poses and pose covariances of the estimator's output, aligned index by index.
 pub fn from_estimates(estimates: &[crate::run::Estimate]) -> (Vec<StampedPose>, Vec<PoseCovariance>) {
     estimates
         .iter()
         .map(|e| {
             let pose = StampedPose { t: e.t, position: e.state.p, orientation: e.state.q };
-            (pose, PoseCovariance::from_sigmas(e.position_sigma, e.orientation_sigma))
+            (pose, e.covariance)
         })
         .unzip()
 }

@@ -215,6 +215,7 @@ impl<'a> GyroCursor<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::eval::PoseCovariance;
     use sensors::imu::ImuState;
     use sensors::{Extrinsics, ImuSample};
 
@@ -228,8 +229,7 @@ mod tests {
                 b_a: Default::default(),
                 b_g: Default::default(),
             },
-            position_sigma: [0.0; 3],
-            orientation_sigma: [0.0; 3],
+            covariance: PoseCovariance::from_sigmas([0.0; 3], [0.0; 3]),
             imu_variance: [0.0; 15],
             extrinsics: Extrinsics::default(),
         }

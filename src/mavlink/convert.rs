@@ -207,6 +207,7 @@ pub fn to_odometry(e: &Estimate, gyro: Option<Vector3<f64>>, frame: MavFrameChoi
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::eval::PoseCovariance;
     use approx::assert_relative_eq;
     use proptest::prelude::*;
     use std::f64::consts::{FRAC_PI_2, PI};
@@ -337,8 +338,7 @@ mod tests {
                 b_a: Vector3::zeros(),
                 b_g: Vector3::new(0.0, 0.0, 0.05),
             },
-            position_sigma: [0.1; 3],
-            orientation_sigma: [0.01; 3],
+            covariance: PoseCovariance::from_sigmas([0.1; 3], [0.01; 3]),
             imu_variance: [0.01, 0.04, 0.09, 1e-4, 2e-4, 3e-4, 0.25, 0.5, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
             extrinsics: sensors::Extrinsics::default(),
         };

@@ -1,6 +1,6 @@
 //! One seeded simulated run per seed and variant, the seeds run in parallel (rayon).
 
-use crate::eval::{evaluate_with_covariances, from_estimates, nees, EvalOptions, Metrics, PoseCovariance};
+use crate::eval::{evaluate_with_covariances, from_estimates, nees, EvalOptions, Metrics};
 use crate::run::{run, Estimate, Start};
 use crate::sim::{matched_estimator_config, simulate, SimConfig};
 use rio::{Ablation, RioConfig};
@@ -134,8 +134,7 @@ pub fn position_nees(estimates: &[Estimate], truth: &[StampedPose]) -> Vec<(i64,
         .iter()
         .filter_map(|e| {
             let g = by_time.get(&e.t.0)?;
-            let c = PoseCovariance::from_sigmas(e.position_sigma, e.orientation_sigma);
-            Some((e.t.0, nees::nees(&(e.state.p - g.position), &c.position)?))
+            Some((e.t.0, nees::nees(&(e.state.p - g.position), &e.covariance.position)?))
         })
         .collect()
 }

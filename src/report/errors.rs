@@ -13,7 +13,7 @@ fn matched(inputs: &PlotInputs) -> Vec<(f64, [f64; 3], [f64; 3])> {
     let mut out = Vec::with_capacity(errors.len());
     for (t, e) in errors {
         if let Some(est) = it.by_ref().find(|x: &&Estimate| x.t == t) {
-            out.push((t.seconds_since(t0), [e.x, e.y, e.z], est.position_sigma));
+            out.push((t.seconds_since(t0), [e.x, e.y, e.z], est.position_sigma()));
         }
     }
     out
