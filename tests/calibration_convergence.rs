@@ -4,17 +4,15 @@
 use nalgebra::{UnitQuaternion, Vector3};
 use rio::RioConfig;
 use rio_cli::run::{run, Start};
-use rio_cli::sim::{simulate, SimConfig};
+use rio_cli::sim::{matched_estimator_config, simulate, SimConfig};
 use sensors::Extrinsics;
 
 #[test]
 fn extrinsics_converge_from_40_cm_and_20_degrees_off() {
-    // Issue 4 aims at 3 cm and 1.5 degrees. Measured with seeds 1, 2, 3: 1.8, 2.6, 2.7 cm and
-    // 1.7, 4.8, 2.4 degrees with the default bias-compensated Doppler update and persistent
-    // landmarks (the per-point update with short-lived landmarks gave 1.7-2.1 cm and
-    // 0.8-3.3 degrees, with four times the trajectory drift); the paper: 6.4 cm and 3.3
-    // degrees on real data. The remaining rotation error (mostly pitch) is an open finding,
-    // docs/rio.md "Where the error comes from"; the bound catches a divergence.
+    // Issue 4 aims at 3 cm and 1.5 degrees. Measured with seeds 1, 2, 3: 1.8, 2.3, 1.7 cm and
+    // 0.5, 1.0, 0.8 degrees (with the drone-default IMU noise, ten times the simulated IMU's:
+    // 2.2, 1.4, 1.7 cm and 1.1, 5.6, 1.1 degrees); the paper: 6.4 cm and 3.3 degrees on real
+    // data.
     for seed in 1..=3 {
         let sim = simulate(&SimConfig { seed, ..SimConfig::default() }).unwrap();
         let truth = sim.extrinsics;
@@ -23,7 +21,8 @@ fn extrinsics_converge_from_40_cm_and_20_degrees_off() {
             translation: truth.translation + Vector3::new(-0.4, -0.4, -0.4),
             rotation: UnitQuaternion::from_euler_angles(off, off, off) * truth.rotation,
         };
-        let mut config = RioConfig::default();
+        // As `rio run` does for the built-in flight: the simulated sensors' noise.
+        let mut config = matched_estimator_config(&sim.config, RioConfig::default());
         config.calibration.translation_sigma = 0.4;
         config.calibration.rotation_sigma_deg = 20.0;
         let begin = Start::Rest { reference: Some(sim.ground_truth[0]) };
@@ -39,6 +38,6 @@ fn extrinsics_converge_from_40_cm_and_20_degrees_off() {
             r_err
         );
         assert!(t_err.norm() < 0.03, "seed {seed}: translation error {t_err}");
-        assert!(r_err < 6.0, "seed {seed}: rotation error {r_err} deg");
+        assert!(r_err < 2.0, "seed {seed}: rotation error {r_err} deg");
     }
 }
