@@ -22,13 +22,15 @@ pub struct MetricSummaries {
     pub calibration_rotation_error_deg: Option<Summary>,
     /// Of each run's time-averaged position NEES.
     pub nees_position_mean: Option<Summary>,
+    /// Of each run's time-averaged orientation NEES.
+    pub nees_orientation_mean: Option<Summary>,
 }
 
 /// (label in the table, value of a run).
 type MetricColumn = (&'static str, fn(&Metrics) -> Option<f64>);
 
 /// The metrics in table order.
-const METRICS: [MetricColumn; 7] = [
+const METRICS: [MetricColumn; 8] = [
     ("final drift, %", |m| m.final_drift_percent),
     ("MAE norm, m", |m| Some(m.mae_norm_m)),
     ("ATE RMSE, m", |m| Some(m.ate_rmse_m)),
@@ -36,6 +38,7 @@ const METRICS: [MetricColumn; 7] = [
     ("calib. translation err, m", |m| m.calibration_translation_error_m),
     ("calib. rotation err, deg", |m| m.calibration_rotation_error_deg),
     ("position NEES (run mean)", |m| m.nees_position_mean),
+    ("orientation NEES (run mean)", |m| m.nees_orientation_mean),
 ];
 
 impl MetricSummaries {
@@ -49,10 +52,11 @@ impl MetricSummaries {
             calibration_translation_error_m: s(4),
             calibration_rotation_error_deg: s(5),
             nees_position_mean: s(6),
+            nees_orientation_mean: s(7),
         }
     }
 
-    fn in_order(&self) -> [Option<Summary>; 7] {
+    fn in_order(&self) -> [Option<Summary>; 8] {
         [
             self.final_drift_percent,
             self.mae_norm_m,
@@ -61,6 +65,7 @@ impl MetricSummaries {
             self.calibration_translation_error_m,
             self.calibration_rotation_error_deg,
             self.nees_position_mean,
+            self.nees_orientation_mean,
         ]
     }
 }
