@@ -66,10 +66,11 @@ fn trail_updates_stay_within_centimetres_on_noise_free_data() {
 
 /// Landmarks are exact when they are associated with their own scatterer; the radar cannot
 /// always tell (a neighbour inside the gate on the scans where the landmark's scatterer is
-/// missed), and `[landmarks] retire_crowded` retires a landmark once two detections fall
-/// inside its gate. Over eight clean flights: measured median 5 mm, worst 9 cm (seed 7, a
-/// neighbour never detected together with the landmark's own scatterer); without retiring
-/// crowded landmarks: median 4 cm, worst 16 cm.
+/// missed). `[landmarks] retire_crowded` retires a landmark once two detections fall inside
+/// its gate, and `consistency_window` one whose latest association costs add up too high.
+/// Over eight clean flights: measured median 5 mm, worst 2.1 cm; with the crowding rule
+/// alone the worst was 9 cm (seed 7, a neighbour never detected together with the
+/// landmark's own scatterer), with neither rule median 4 cm and worst 16 cm.
 #[test]
 fn landmark_updates_are_mostly_exact_on_noise_free_data() {
     let mut worst: Vec<f64> = (1..=8)
@@ -83,7 +84,7 @@ fn landmark_updates_are_mostly_exact_on_noise_free_data() {
     worst.sort_by(f64::total_cmp);
     let median = 0.5 * (worst[3] + worst[4]);
     assert!(median < 0.01, "median of the largest errors {median} m");
-    assert!(worst[7] < 0.15, "largest error {} m", worst[7]);
+    assert!(worst[7] < 0.05, "largest error {} m", worst[7]);
 }
 
 #[test]

@@ -236,6 +236,35 @@ impl Filter {
         Ok(())
     }
 
+    /// Adds `noise` (a symmetric positive semi-definite matrix of the block's size) to one
+    /// block's covariance, `P_bb += noise`, as process noise on that block alone would: the
+    /// cross-covariances are unchanged, so `P` stays positive semi-definite. For recovering
+    /// from an event the process model does not know (a collision, a reset), where the
+    /// filter would otherwise reject every measurement that tells it so.
+    pub fn add_noise(&mut self, id: impl Into<AnyBlockId>, noise: &nalgebra::DMatrix<f64>) -> Result<()> {
+        let id = id.into();
+        let Some(range) = self.state.range(id)? else {
+            return Err(FilterError::model("add_noise", "the block is a fixed parameter: it has no covariance"));
+        };
+        let n = range.len();
+        if noise.nrows() != n || noise.ncols() != n {
+            return Err(FilterError::model(
+                "add_noise",
+                format!("noise is {}x{}, the block has {n} DOF", noise.nrows(), noise.ncols()),
+            ));
+        }
+        let symmetric = (0..n)
+            .all(|i| (0..n).all(|j| (noise[(i, j)] - noise[(j, i)]).abs() <= 1e-12 * (1.0 + noise[(i, j)].abs())));
+        let psd = noise.clone().symmetric_eigen().eigenvalues.iter().all(|&l| l >= -1e-12);
+        if !(noise.iter().all(|x| x.is_finite()) && symmetric && psd) {
+            return Err(FilterError::model("add_noise", "noise must be finite, symmetric and positive semi-definite"));
+        }
+        let index: Vec<usize> = range.collect();
+        let phi = faer::Mat::<f64>::identity(n, n);
+        let q = faer::Mat::<f64>::from_fn(n, n, |i, j| noise[(i, j)]);
+        self.cov.propagate(&index, phi.as_ref(), q.as_ref())
+    }
+
     /// Keeps a block's value but takes it out of the error state (marginalising it):
     /// from now on it is a fixed parameter.
     pub fn stop_estimating(&mut self, id: impl Into<AnyBlockId>) -> Result<()> {

@@ -56,3 +56,36 @@ fn whole_gating_rejects_everything_or_nothing() {
     let report = f.update_with(&m, Gating::Off).unwrap();
     assert!(report.applied && report.accepted_rows == 2);
 }
+
+/// After an event the model does not know, a gate rejects every reading that reports it;
+/// `add_noise` on the block makes the reading plausible again without touching the
+/// cross-covariances.
+#[test]
+fn added_noise_lets_a_locked_out_reading_through() {
+    let mut f = Filter::new();
+    let x = f.add_block("x", Vector3::zeros(), &[0.01; 3]).unwrap();
+    let y = f.add_block("y", Vector3::zeros(), &[1.0; 3]).unwrap();
+    let m = Components { x, z: vec![(0, 1.0)], sigma: 0.01 };
+    let report = f.update_with(&m, Gating::Whole { probability: 0.99 }).unwrap();
+    assert_eq!(report.accepted_rows, 0, "1 m off a 1 cm sigma: rejected");
+    let before = f.covariance_of(&[x.into(), y.into()]).unwrap();
+    f.add_noise(x, &nalgebra::DMatrix::identity(3, 3)).unwrap();
+    let after = f.covariance_of(&[x.into(), y.into()]).unwrap();
+    for i in 0..6 {
+        for j in 0..6 {
+            let added = if i == j && i < 3 { 1.0 } else { 0.0 };
+            assert!((after[(i, j)] - before[(i, j)] - added).abs() < 1e-12, "({i}, {j})");
+        }
+    }
+    let report = f.update_with(&m, Gating::Whole { probability: 0.99 }).unwrap();
+    assert_eq!(report.accepted_rows, 1);
+    assert!((f.state().get(x).unwrap().x - 1.0).abs() < 0.01);
+    // Wrong sizes, asymmetric or indefinite noise, and fixed parameters are errors.
+    assert!(f.add_noise(x, &nalgebra::DMatrix::identity(2, 2)).is_err());
+    assert!(f
+        .add_noise(x, &nalgebra::DMatrix::from_row_slice(3, 3, &[1.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]))
+        .is_err());
+    assert!(f.add_noise(x, &(-nalgebra::DMatrix::identity(3, 3))).is_err());
+    let p = f.add_parameter("p", Vector3::zeros()).unwrap();
+    assert!(f.add_noise(p, &nalgebra::DMatrix::identity(3, 3)).is_err());
+}

@@ -143,11 +143,17 @@ pub struct GatingConfig {
     pub trail: f64,
     /// Per landmark observation. Default 0.99.
     pub landmark: f64,
+    /// After this many scans in a row whose (bias-compensated) Doppler update failed its
+    /// gate, the velocity is taken to have changed in a way the IMU model does not know (a
+    /// touchdown, a collision): its covariance is widened by the size of the innovation and
+    /// the scan's update is applied. Without it such a filter rejects every later scan that
+    /// would correct it. Default 5 (a third of a second at 15 Hz); 0: never.
+    pub doppler_reset_after: usize,
 }
 
 impl Default for GatingConfig {
     fn default() -> Self {
-        GatingConfig { doppler: 0.99, trail: 0.99, landmark: 0.99 }
+        GatingConfig { doppler: 0.99, trail: 0.99, landmark: 0.99, doppler_reset_after: 5 }
     }
 }
 
@@ -212,6 +218,14 @@ pub struct LandmarkConfig {
     /// the scatterers' ids known, it cuts wrong landmark associations from 1–10 % to
     /// under 2 % (docs/rio.md, "Where the error comes from").
     pub retire_crowded: bool,
+    /// Retire a landmark when the association costs (squared Mahalanobis distances of
+    /// prediction and detection) of its latest this-many matches sum beyond the
+    /// `gating.landmark` quantile of χ²(3 × this): matched with its own scatterer each cost
+    /// is χ²(3); matched with a neighbour, on the scans that miss its own and never show
+    /// both (which `retire_crowded` cannot see), the offset inflates them. 0: off.
+    /// Default 5 (in simulation it halves the wrong associations that are left, and the
+    /// Monte Carlo NEES of seeds 51-100 falls from 3.44 to 3.16; docs/rio.md).
+    pub consistency_window: usize,
 }
 
 impl Default for LandmarkConfig {
@@ -222,6 +236,7 @@ impl Default for LandmarkConfig {
             max_calibration_sigma_deg: 5.0,
             max_calibration_sigma_m: 0.1,
             retire_crowded: true,
+            consistency_window: 5,
         }
     }
 }

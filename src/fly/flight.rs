@@ -403,14 +403,16 @@ pub fn fly(cfg: &FlyConfig, progress: &mut dyn FnMut(f64)) -> Result<FlightResul
         }
         let t_next = next_phys.min(next_imu).min(scan_time_ns(scan_k)).min(end_ns.max(t_ns + 1));
         let dt = (t_next - t_ns) as f64 * 1e-9;
-        let v_before = quad.v;
+        let (v_before, q_before) = (quad.v, quad.q);
         quad.step(dt);
         if let Some((f_dt, w_dt, span)) = imu_window.as_mut() {
             if dt > 0.0 {
-                // Specific force from the step's velocity change (contact impulses included).
+                // Specific force from the step's velocity change and rate from its rotation
+                // (body frame), contact impulses included: a touch-down that stops and levels
+                // the vehicle reaches the gyroscope as the rotation it is.
                 let a = (quad.v - v_before) / dt;
                 *f_dt += quad.q.inverse_transform_vector(&(a - sensors::imu::GRAVITY)) * dt;
-                *w_dt += quad.w * dt;
+                *w_dt += (q_before.inverse() * quad.q).scaled_axis();
                 *span += dt;
             }
         }

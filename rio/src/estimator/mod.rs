@@ -29,11 +29,31 @@ use sensors::{Extrinsics, ImuSample, RadarScan};
 use std::collections::VecDeque;
 
 /// Bookkeeping of one persistent landmark.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct LandmarkTrack {
     /// Index of the scan it was last matched in.
     pub last_seen: u64,
     pub hits: usize,
+    /// The association costs (squared Mahalanobis distances) of its latest matches, oldest
+    /// first, at most `[landmarks] consistency_window` of them.
+    pub recent_costs: VecDeque<f64>,
+}
+
+impl LandmarkTrack {
+    /// Records the cost of a match; true if the latest `window` costs sum beyond `limit`
+    /// (the landmark is being matched with something that is not its scatterer).
+    fn matched(&mut self, scan: u64, cost: f64, window: usize, limit: f64) -> bool {
+        self.last_seen = scan;
+        self.hits += 1;
+        if window == 0 {
+            return false;
+        }
+        self.recent_costs.push_back(cost);
+        while self.recent_costs.len() > window {
+            self.recent_costs.pop_front();
+        }
+        self.recent_costs.len() == window && self.recent_costs.iter().sum::<f64>() > limit
+    }
 }
 
 /// IMU intervals longer than this are reported (the propagation still runs).
@@ -57,6 +77,8 @@ pub struct RioEstimator {
     warnings: Vec<String>,
     /// Smoothed wall time of the trail stage, s (the budget's look-ahead).
     trail_stage_s: f64,
+    /// Scans in a row whose Doppler update failed its gate (`gating.doppler_reset_after`).
+    doppler_rejected_in_a_row: usize,
 }
 
 impl RioEstimator {
@@ -91,6 +113,7 @@ impl RioEstimator {
             scan_index: 0,
             warnings: Vec::new(),
             trail_stage_s: 0.0,
+            doppler_rejected_in_a_row: 0,
         })
     }
 
@@ -205,4 +228,28 @@ fn interpolate(a: &ImuSample, b: &ImuSample, t: Time) -> ImuSample {
     let span = b.t.seconds_since(a.t);
     let s = if span > 0.0 { (t.seconds_since(a.t) / span).clamp(0.0, 1.0) } else { 1.0 };
     ImuSample { t, accel: a.accel.lerp(&b.accel, s), gyro: a.gyro.lerp(&b.gyro, s) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::LandmarkTrack;
+
+    #[test]
+    fn a_landmark_is_inconsistent_only_when_its_latest_costs_add_up_beyond_the_limit() {
+        let limit = eskf::chi2::quantile(0.99, 15);
+        let mut own = LandmarkTrack::default();
+        // Costs of a landmark matched with its own scatterer average 3 (χ²(3)).
+        for k in 0..20u64 {
+            assert!(!own.matched(k, [1.0, 5.0, 3.0, 2.0, 4.0][k as usize % 5], 5, limit));
+        }
+        assert_eq!((own.hits, own.last_seen, own.recent_costs.len()), (20, 19, 5));
+        // Matched with a neighbour: each cost alone passes the 3-DOF gate (11.3), five in a row do not.
+        let mut neighbour = LandmarkTrack::default();
+        let verdicts: Vec<bool> = (0..5).map(|k| neighbour.matched(k, 8.0, 5, limit)).collect();
+        assert_eq!(verdicts, [false, false, false, false, true]);
+        // Window 0: the test is off.
+        let mut off = LandmarkTrack::default();
+        assert!((0..10).all(|k| !off.matched(k, 100.0, 0, limit)));
+        assert!(off.recent_costs.is_empty());
+    }
 }

@@ -59,6 +59,9 @@ pub struct ScanReport {
     /// Of `retired`: landmarks retired because two detections fell inside their gate
     /// (`[landmarks] retire_crowded`).
     pub retired_crowded: usize,
+    /// Of `retired`: landmarks retired because their latest association costs were too high
+    /// for their own scatterer (`[landmarks] consistency_window`).
+    pub retired_inconsistent: usize,
     pub clones: usize,
     pub budget: BudgetSkips,
     /// Wall time spent on the scan, seconds.

@@ -5,7 +5,7 @@ use crate::config::DopplerModel;
 use crate::doppler::ransac::estimate_ego_velocity;
 use crate::doppler::screen::screen;
 use crate::doppler::unwrap::unwrap_points;
-use crate::matching::associate::{associate, UncertainPoint};
+use crate::matching::associate::{associate, mahalanobis2, UncertainPoint};
 use crate::models::doppler::radar_velocity;
 use crate::models::{
     initialize_landmark, DopplerVelocity, EgoVelocity, LandmarkDistance, LandmarkObservation, PoseBlocks,
@@ -113,32 +113,38 @@ impl RioEstimator {
             }
             let found = associate(&predictions, &uncertain, gate, cfg.trails.ambiguity_margin);
             let crowded = |l: usize| cfg.landmarks.retire_crowded && found.crowded[l];
-            let pairs: Vec<(usize, usize)> = found.pairs.iter().copied().filter(|&(l, _)| !crowded(l)).collect();
+            // The sequential test of docs/rio.md ("Matching"): the latest costs of a landmark
+            // matched with its own scatterer sum to a χ²(3 window) variable.
+            let window = cfg.landmarks.consistency_window;
+            let limit = eskf::chi2::quantile_cached(cfg.gating.landmark, 3 * window.max(1));
+            let mut inconsistent = vec![false; ids.len()];
+            for &(l, d) in found.pairs.iter().filter(|&&(l, _)| !crowded(l)) {
+                let cost = mahalanobis2(&predictions[l], &uncertain[d]);
+                if let Some(track) = self.landmarks.payload_mut(ids[l]) {
+                    inconsistent[l] = track.matched(self.scan_index, cost, window, limit);
+                }
+            }
+            // A retired landmark's detection is left to the trails, as any unmatched one.
+            let pairs: Vec<(usize, usize)> =
+                found.pairs.iter().copied().filter(|&(l, _)| !crowded(l) && !inconsistent[l]).collect();
+            for &(_, d) in &pairs {
+                taken[d] = true;
+            }
             let observations: Vec<LandmarkObservation> = pairs
                 .iter()
                 .map(|&(l, d)| LandmarkObservation { landmark: ids[l], range: detections[d].position.norm() })
                 .collect();
-            for &(l, d) in &found.pairs {
-                // A crowded landmark's detection is left to the trails, as any unmatched one.
-                if crowded(l) {
-                    continue;
-                }
-                taken[d] = true;
-                if let Some(track) = self.landmarks.payload_mut(ids[l]) {
-                    track.last_seen = self.scan_index;
-                    track.hits += 1;
-                }
-            }
             if !observations.is_empty() {
                 let mut model = LandmarkDistance::new(current, self.extrinsics, observations, cfg.radar.range_sigma)?;
                 model.probability = cfg.gating.landmark;
                 report.landmark = counts(&self.filter.update(&model)?);
             }
             for (l, id) in ids.iter().enumerate() {
-                if crowded(l) {
+                if crowded(l) || inconsistent[l] {
                     self.landmarks.remove(&mut self.filter, *id)?;
                     report.retired += 1;
-                    report.retired_crowded += 1;
+                    report.retired_crowded += usize::from(crowded(l));
+                    report.retired_inconsistent += usize::from(inconsistent[l] && !crowded(l));
                 }
             }
         }
@@ -256,7 +262,25 @@ impl RioEstimator {
             }
         };
         model.probability = cfg.gating.doppler;
-        let whole = counts(&self.filter.update(&model)?);
+        let mut whole = counts(&self.filter.update(&model)?);
+        self.doppler_rejected_in_a_row = if whole.accepted > 0 { 0 } else { self.doppler_rejected_in_a_row + 1 };
+        let reset_after = cfg.gating.doppler_reset_after;
+        if reset_after > 0 && self.doppler_rejected_in_a_row >= reset_after {
+            // The velocity changed in a way the IMU model missed: widen its covariance by
+            // the innovation (twice its size, in every direction) and take the scan.
+            let residual = eskf::MeasurementModel::linearize(&model, self.filter.state())?.residual;
+            let size = residual.iter().map(|r| r * r).sum::<f64>().sqrt();
+            let widen = nalgebra::DMatrix::<f64>::identity(3, 3) * (2.0 * size).powi(2);
+            self.filter.add_noise(self.imu.velocity, &widen)?;
+            whole = counts(&self.filter.update(&model)?);
+            report.warnings.push(format!(
+                "{} Doppler updates in a row failed the gate: velocity covariance widened by ({:.2} m/s)² and the scan {}",
+                self.doppler_rejected_in_a_row,
+                2.0 * size,
+                if whole.accepted > 0 { "taken" } else { "still rejected" }
+            ));
+            self.doppler_rejected_in_a_row = 0;
+        }
         report.doppler.accepted = whole.accepted * kept;
         report.doppler.rejected += whole.rejected * kept;
         Ok(())
@@ -283,7 +307,11 @@ impl RioEstimator {
             let current = PoseBlocks::of_imu(&self.imu);
             let init =
                 initialize_landmark(self.filter.state(), &current, &self.extrinsics, &trail.newest().point, noise)?;
-            init.insert(&mut self.landmarks, &mut self.filter, LandmarkTrack { last_seen: self.scan_index, hits: 0 })?;
+            init.insert(
+                &mut self.landmarks,
+                &mut self.filter,
+                LandmarkTrack { last_seen: self.scan_index, ..LandmarkTrack::default() },
+            )?;
             promoted += 1;
         }
         Ok(promoted)
