@@ -10,7 +10,7 @@ use sensors::Extrinsics;
 #[test]
 fn extrinsics_converge_from_40_cm_and_20_degrees_off() {
     // Issue 4 aims at 3 cm and 1.5 degrees. Measured with seeds 1, 2, 3: 1.8, 2.3, 1.7 cm and
-    // 0.5, 1.0, 0.8 degrees (with the drone-default IMU noise, ten times the simulated IMU's:
+    // 0.6, 1.1, 0.8 degrees (with the drone-default IMU noise, ten times the simulated IMU's:
     // 2.2, 1.4, 1.7 cm and 1.1, 5.6, 1.1 degrees); the paper: 6.4 cm and 3.3 degrees on real
     // data.
     for seed in 1..=3 {

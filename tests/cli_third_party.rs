@@ -37,7 +37,7 @@ fn rio_run_tracks_the_third_party_noise_free_flight() {
     assert!(drift < 0.1 && mae < 0.01, "exact radar: drift {drift} %, norm of MAE {mae} m");
     // With the defaults, which assume an AWR1843's 1.5° and 3° of angular noise, the
     // Doppler update expects an attenuation that exact directions do not have: measured
-    // 1.13 % and 0.139 m, the price of a noise model that is wrong by that much.
+    // 0.99 % and 0.137 m, the price of a noise model that is wrong by that much.
     let (drift, mae) = run(&input, None);
     assert!(drift < 2.0 && mae < 0.25, "defaults: drift {drift} %, norm of MAE {mae} m");
 }
