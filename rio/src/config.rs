@@ -147,7 +147,9 @@ pub struct GatingConfig {
     /// gate, the velocity is taken to have changed in a way the IMU model does not know (a
     /// touchdown, a collision): its covariance is widened by the size of the innovation and
     /// the scan's update is applied. Without it such a filter rejects every later scan that
-    /// would correct it. Default 5 (a third of a second at 15 Hz); 0: never.
+    /// would correct it. Only credible scans count (at least 6 RANSAC inliers, and at least
+    /// half of the scan's points): a burst of clutter is rejected on its own merits and
+    /// must not reset anything. Default 5 (a third of a second at 15 Hz); 0: never.
     pub doppler_reset_after: usize,
 }
 

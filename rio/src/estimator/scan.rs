@@ -78,7 +78,7 @@ impl RioEstimator {
                     report.doppler = counts(&self.filter.update(&model)?);
                 }
                 DopplerModel::BiasCompensated => {
-                    self.compensated_doppler_update(inliers, &cfg, &mut report)?;
+                    self.compensated_doppler_update(inliers, points.len(), &cfg, &mut report)?;
                 }
             }
         }
@@ -236,6 +236,7 @@ impl RioEstimator {
     fn compensated_doppler_update(
         &mut self,
         inliers: &[RadarPoint],
+        candidates: usize,
         cfg: &crate::config::RioConfig,
         report: &mut ScanReport,
     ) -> Result<()> {
@@ -263,7 +264,14 @@ impl RioEstimator {
         };
         model.probability = cfg.gating.doppler;
         let mut whole = counts(&self.filter.update(&model)?);
-        self.doppler_rejected_in_a_row = if whole.accepted > 0 { 0 } else { self.doppler_rejected_in_a_row + 1 };
+        // Only a scan most of whose points agree on one velocity counts against the filter:
+        // a scan of clutter is rejected on its own merits.
+        let credible = inliers.len() >= 6 && 2 * inliers.len() >= candidates;
+        if whole.accepted > 0 {
+            self.doppler_rejected_in_a_row = 0;
+        } else if credible {
+            self.doppler_rejected_in_a_row += 1;
+        }
         let reset_after = cfg.gating.doppler_reset_after;
         if reset_after > 0 && self.doppler_rejected_in_a_row >= reset_after {
             // The velocity changed in a way the IMU model missed: widen its covariance by
