@@ -5,7 +5,7 @@ use crate::config::DopplerModel;
 use crate::doppler::ransac::estimate_ego_velocity;
 use crate::doppler::screen::screen;
 use crate::doppler::unwrap::unwrap_points;
-use crate::matching::associate::{associate, mahalanobis2, UncertainPoint};
+use crate::matching::associate::{associate, UncertainPoint};
 use crate::models::doppler::radar_velocity;
 use crate::models::{
     initialize_landmark, DopplerVelocity, EgoVelocity, LandmarkDistance, LandmarkObservation, PoseBlocks,
@@ -118,8 +118,7 @@ impl RioEstimator {
             let window = cfg.landmarks.consistency_window;
             let limit = eskf::chi2::quantile_cached(cfg.gating.landmark, 3 * window.max(1));
             let mut inconsistent = vec![false; ids.len()];
-            for &(l, d) in found.pairs.iter().filter(|&&(l, _)| !crowded(l)) {
-                let cost = mahalanobis2(&predictions[l], &uncertain[d]);
+            for (&(l, _), &cost) in found.pairs.iter().zip(&found.costs).filter(|((l, _), _)| !crowded(*l)) {
                 if let Some(track) = self.landmarks.payload_mut(ids[l]) {
                     inconsistent[l] = track.matched(self.scan_index, cost, window, limit);
                 }

@@ -31,6 +31,8 @@ pub fn mahalanobis2(a: &UncertainPoint, b: &UncertainPoint) -> f64 {
 pub struct Association {
     /// `(prediction index, detection index)`, one-to-one, sorted.
     pub pairs: Vec<(usize, usize)>,
+    /// The cost (squared Mahalanobis distance) of each pair, aligned with `pairs`.
+    pub costs: Vec<f64>,
     /// Per prediction: two or more detections fell inside its gate. Its scatterer has a
     /// neighbour the radar cannot tell from it at this noise level, whether or not a pair
     /// was made this time.
@@ -54,7 +56,7 @@ pub fn associate(
     ambiguity_margin: f64,
 ) -> Association {
     if predictions.is_empty() || detections.is_empty() {
-        return Association { pairs: Vec::new(), crowded: vec![false; predictions.len()] };
+        return Association { pairs: Vec::new(), costs: Vec::new(), crowded: vec![false; predictions.len()] };
     }
     // Exact Euclidean pre-gate: Δᵀ C⁻¹ Δ ≥ |Δ|² / λ_max(C) ≥ |Δ|² / tr(C), so a pair with
     // |Δ|² > (gate + margin) tr(C) can neither pass the gate nor rival a pair that does.
@@ -74,7 +76,7 @@ pub fn associate(
         .collect();
     let cols = detections.len();
     let rows = predictions.len();
-    let pairs = assign_by_components(rows, cols, gate, &costs)
+    let pairs: Vec<(usize, usize)> = assign_by_components(rows, cols, gate, &costs)
         .into_iter()
         .filter(|&(r, c)| {
             let best = costs[r * cols + c];
@@ -85,7 +87,8 @@ pub fn associate(
         .collect();
     let crowded =
         (0..rows).map(|r| costs[r * cols..(r + 1) * cols].iter().filter(|&&c| c <= gate).count() >= 2).collect();
-    Association { pairs, crowded }
+    let pair_costs = pairs.iter().map(|&(r, c)| costs[r * cols + c]).collect();
+    Association { pairs, costs: pair_costs, crowded }
 }
 
 /// The Hungarian assignment, solved separately on each connected component of the
@@ -192,6 +195,10 @@ mod tests {
         let found = associate(&preds, &dets, 11.3, 2.0);
         assert_eq!(found.pairs, vec![(0, 0)]);
         assert_eq!(found.crowded, vec![false]);
-        assert_eq!(associate(&preds, &[], 11.3, 2.0), Association { pairs: vec![], crowded: vec![false] });
+        assert_eq!(found.costs, vec![mahalanobis2(&preds[0], &dets[0])]);
+        assert_eq!(
+            associate(&preds, &[], 11.3, 2.0),
+            Association { pairs: vec![], costs: vec![], crowded: vec![false] }
+        );
     }
 }
