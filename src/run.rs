@@ -3,8 +3,11 @@
 
 use crate::eval::PoseCovariance;
 use eskf::Time;
+use nalgebra::Vector3;
 use rio::{OnlineEstimator, RioConfig, ScanReport};
-use sensors::imu::{init_from_rest, init_from_state, ImuInit, ImuNoise, ImuState, InitSigmas, RestInitConfig};
+use sensors::imu::{
+    define_world_frame, init_from_rest, init_from_state, ImuInit, ImuNoise, ImuState, InitSigmas, RestInitConfig,
+};
 use sensors::{Extrinsics, ImuSample, Record, StampedPose};
 use std::time::Instant;
 
@@ -14,8 +17,10 @@ pub enum Start {
     /// From a given pose at rest (e.g. the first ground-truth pose), with zero biases.
     Pose(StampedPose),
     /// From the rest period at the start of the recording (sensors::imu::init_from_rest):
-    /// roll, pitch and the biases from the IMU; position and yaw from `reference` if given
-    /// (e.g. the first ground-truth pose), else zero.
+    /// roll, pitch and the biases from the IMU. Position and yaw are the world frame's
+    /// definition, not estimates: those of `reference` if given (e.g. the first
+    /// ground-truth pose, so that the estimate is expressed in the ground truth's frame),
+    /// else zero; with no uncertainty either way (sensors::imu::define_world_frame).
     Rest { reference: Option<StampedPose> },
 }
 
@@ -23,9 +28,6 @@ pub enum Start {
 /// threshold detector cannot tell a gentle vertical take-off from rest, so only the
 /// first seconds of a recording that starts at rest are used.
 const REST_SEARCH_S: f64 = 2.0;
-
-/// Yaw accuracy of a reference pose (ground truth or a known start), rad.
-const REFERENCE_YAW_SIGMA: f64 = 0.01;
 
 fn initial_state(records: &[Record], start: Start, filter_noise: &ImuNoise) -> eskf::Result<(ImuInit, ImuSample)> {
     let imu: Vec<ImuSample> =
@@ -55,21 +57,13 @@ fn initial_state(records: &[Record], start: Start, filter_noise: &ImuNoise) -> e
                 init_from_rest(&window, &sensors::imu::ImuNoise::default(), &RestInitConfig::default())
                     .or_else(|_| init_from_rest(&window, filter_noise, &RestInitConfig::default()))
                     .map_err(|e| eskf::FilterError::model("initialisation", e.to_string()))?;
-            if let Some(r) = reference {
-                // Keep the IMU's roll and pitch; take position and yaw from the reference.
-                let (roll, pitch, _) = init.state.q.euler_angles();
-                let (_, _, yaw) = r.orientation.euler_angles();
-                init.state.q = nalgebra::UnitQuaternion::from_euler_angles(roll, pitch, yaw);
-                init.state.p = r.position;
-                // The reference fixes yaw: replace rest's loose yaw prior (the body z axis
-                // is the world's at rest, to the tilt) by the reference's accuracy.
-                let yaw_row = sensors::imu::IDX_THETA + 2;
-                for k in 0..15 {
-                    init.covariance[(yaw_row, k)] = 0.0;
-                    init.covariance[(k, yaw_row)] = 0.0;
-                }
-                init.covariance[(yaw_row, yaw_row)] = REFERENCE_YAW_SIGMA * REFERENCE_YAW_SIGMA;
-            }
+            // The start defines the world frame (sensors::imu::define_world_frame): at the
+            // reference's position and yaw when there is one, else at the origin with zero
+            // yaw; either way with no gauge uncertainty, so a run with a reference is the
+            // run without one moved to the reference's pose.
+            let (position, yaw) =
+                reference.map_or((Vector3::zeros(), 0.0), |r| (r.position, r.orientation.euler_angles().2));
+            define_world_frame(&mut init, position, yaw);
             Ok((init, window[period.last]))
         }
     }
@@ -149,12 +143,25 @@ pub fn run_with_hooks(
         wall_s: 0.0,
         warnings: Vec::new(),
     };
+    // The recording is all there: each scan goes to the estimator as early as its
+    // measurement may lie before its stamp (`[time_offset]`), and waits there until the
+    // IMU reaches its measurement time.
+    let lookahead_ns = (config.time_offset.lookahead_s() * 1e9).round() as i64;
+    let mut scans = records.iter().filter_map(|r| match r {
+        Record::Radar(scan) if scan.t > first_imu.t => Some(scan),
+        _ => None,
+    });
+    let mut next_scan = scans.next();
     for (i, r) in records.iter().enumerate() {
         if i % PROGRESS_EVERY == 0 {
             progress(i);
         }
         match r {
             Record::Imu(s) if s.t > first_imu.t => {
+                while let Some(scan) = next_scan.filter(|scan| scan.t.0 - lookahead_ns <= s.t.0) {
+                    est.push_scan(scan.clone());
+                    next_scan = scans.next();
+                }
                 out.scans.extend(est.push_imu(*s)?);
                 out.imu_steps += 1;
                 let latest = est.latest();
@@ -173,9 +180,11 @@ pub fn run_with_hooks(
                 on_estimate(&estimate);
                 out.estimates.push(estimate);
             }
-            Record::Radar(scan) if scan.t > first_imu.t => est.push_scan(scan.clone()),
             _ => {}
         }
+    }
+    for scan in next_scan.into_iter().chain(scans) {
+        est.push_scan(scan.clone());
     }
     out.scans.extend(est.flush()?);
     progress(records.len());

@@ -24,6 +24,7 @@ pub struct RioConfig {
     pub trails: TrailConfig,
     pub landmarks: LandmarkConfig,
     pub calibration: CalibrationConfig,
+    pub time_offset: TimeOffsetConfig,
     pub updates: UpdateSwitches,
     pub online: OnlineConfig,
 }
@@ -41,6 +42,7 @@ impl Default for RioConfig {
             trails: TrailConfig::default(),
             landmarks: LandmarkConfig::default(),
             calibration: CalibrationConfig::default(),
+            time_offset: TimeOffsetConfig::default(),
             updates: UpdateSwitches::default(),
             online: OnlineConfig::default(),
         }
@@ -123,6 +125,13 @@ impl Default for RadarNoiseConfig {
 }
 
 impl RadarNoiseConfig {
+    /// `c = vᵀ Σ_u v` of a point across whose direction the radar moves at 1 m/s, (m/s)²:
+    /// the geometric mean of the azimuth and elevation variances (the scale of the
+    /// direction noise in the Doppler residuals, doppler::noise_level).
+    pub fn typical_direction_term(&self) -> f64 {
+        self.azimuth_sigma_deg.to_radians() * self.elevation_sigma_deg.to_radians()
+    }
+
     /// The noise of a detection's position, for past trail points and landmark initialisation.
     pub fn point_noise(&self) -> PointNoise {
         PointNoise::Spherical(SphericalSigmas {
@@ -258,6 +267,39 @@ pub struct CalibrationConfig {
 impl Default for CalibrationConfig {
     fn default() -> Self {
         CalibrationConfig { estimate: true, translation_sigma: 0.05, rotation_sigma_deg: 3.0 }
+    }
+}
+
+/// The radar's time stamps against the IMU's (docs/rio-models.md, "Radar time offset"):
+/// a scan stamped `t` was measured at `t + δt` on the IMU's clock. Host receive times,
+/// trigger stamps and driver pipelines put `δt` anywhere within about a frame.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TimeOffsetConfig {
+    /// Estimate `δt` online (a filter block, observed through the Doppler update while
+    /// the radar accelerates). Default false: on simulated flights with exact stamps the
+    /// estimate settles 1–30 ms off zero, trading off against the extrinsics and an
+    /// error of the Doppler chain that correlates with acceleration (docs/rio-models.md,
+    /// "Radar time offset"), so it is not yet a default.
+    pub estimate: bool,
+    /// `δt` to start from (and keep, when not estimated), s. Default 0.
+    pub initial_s: f64,
+    /// Prior σ of `δt`, s. Default 0.05: half a frame of a 10 Hz radar.
+    pub prior_sigma_s: f64,
+}
+
+impl Default for TimeOffsetConfig {
+    fn default() -> Self {
+        TimeOffsetConfig { estimate: false, initial_s: 0.0, prior_sigma_s: 0.05 }
+    }
+}
+
+impl TimeOffsetConfig {
+    /// How far before a scan's stamp its measurement may lie, s (3σ of the prior, or the
+    /// fixed offset): a batch run hands scans to the estimator this early.
+    pub fn lookahead_s(&self) -> f64 {
+        let spread = if self.estimate { 3.0 * self.prior_sigma_s } else { 0.0 };
+        (spread - self.initial_s).max(0.0)
     }
 }
 

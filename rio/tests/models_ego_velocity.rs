@@ -202,9 +202,11 @@ fn sequential_updates_stay_consistent() {
 #[test]
 fn too_few_or_degenerate_points_are_errors() {
     let (f, imu, ext) = level_filter(Vector3::x());
-    let two = points(&[Vector3::new(2.0, 0.0, 0.0), Vector3::new(2.0, 1.0, 0.0)], &[0.1, 0.2]);
+    // Three points fix a velocity but leave no residual to measure the scan's scatter by.
+    let three = [Vector3::new(2.0, 0.0, 0.0), Vector3::new(2.0, 1.0, 0.0), Vector3::new(2.0, 0.0, 1.0)];
+    let two = points(&three, &[0.1, 0.2, 0.0]);
     let e = EgoVelocity::from_points(f.state(), &imu, ext, Vector3::zeros(), &two, 0.04, &awr_noise()).unwrap_err();
-    assert!(matches!(e, FilterError::Model { .. }) && e.to_string().contains("at least 3"), "{e}");
+    assert!(matches!(e, FilterError::Model { .. }) && e.to_string().contains("at least 4"), "{e}");
     // Four points in one direction span one dimension only.
     let line: Vec<Vector3<f64>> = (1..=4).map(|k| Vector3::new(k as f64, 0.0, 0.0)).collect();
     let same = points(&line, &[0.1; 4]);

@@ -1,4 +1,4 @@
-//! The output folder of a run: trajectory.tum, states.csv, calibration.toml and, with
+//! The output folder of a run: trajectory.tum, states.csv, scans.csv, calibration.toml and, with
 //! ground truth, groundtruth.tum. The reports (summary.txt, later metrics and plots) are
 //! written by [`super::reports::write_reports`].
 
@@ -53,6 +53,7 @@ pub fn write_outputs(dir: &Path, out: &RunOutput, ground_truth: Option<GroundTru
     states.finish()?;
 
     write_calibration(dir.join(CALIBRATION_FILE), &out.final_extrinsics)?;
+    super::scans_csv::write_scans_csv(&dir.join(super::scans_csv::SCANS_FILE), &out.scans)?;
 
     let gt_path = dir.join(GROUND_TRUTH_FILE);
     match ground_truth {

@@ -7,13 +7,10 @@
 //! IMU samples (strapdown), with the bias-corrected body rate.
 
 use eskf::Time;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 use rio::{OnlineEstimator, RioConfig};
-use sensors::imu::{init_from_rest, ImuNoise, ImuState, RestInitConfig, IDX_THETA};
+use sensors::imu::{define_world_frame, init_from_rest, ImuNoise, ImuState, RestInitConfig};
 use sensors::{Extrinsics, ImuSample, RadarScan};
-
-/// Yaw accuracy of the known start heading, rad.
-const START_YAW_SIGMA: f64 = 0.01;
 
 /// What the controller gets: the estimate at the newest IMU time.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -34,7 +31,8 @@ pub struct Observer {
 
 impl Observer {
     /// Starts from IMU samples at rest on the ground: roll, pitch and biases from the rest
-    /// period (as `rio run` does), position and yaw from the known start pose.
+    /// period (as `rio run` does); the known start pose defines the world frame
+    /// (sensors::imu::define_world_frame).
     pub fn from_rest(
         config: &RioConfig,
         rest: &[ImuSample],
@@ -49,15 +47,7 @@ impl Observer {
         let (mut init, period) = init_from_rest(rest, &ImuNoise::default(), &RestInitConfig::default())
             .or_else(|_| init_from_rest(rest, &config.imu, &RestInitConfig::default()))
             .map_err(|e| eskf::FilterError::model("initialisation", e.to_string()))?;
-        let (roll, pitch, _) = init.state.q.euler_angles();
-        init.state.q = UnitQuaternion::from_euler_angles(roll, pitch, start_yaw);
-        init.state.p = start_position;
-        let yaw_row = IDX_THETA + 2;
-        for k in 0..15 {
-            init.covariance[(yaw_row, k)] = 0.0;
-            init.covariance[(k, yaw_row)] = 0.0;
-        }
-        init.covariance[(yaw_row, yaw_row)] = START_YAW_SIGMA * START_YAW_SIGMA;
+        define_world_frame(&mut init, start_position, start_yaw);
         let first = ImuSample { t: init.t, ..rest[period.last] };
         let mut config = config.clone();
         config.online.max_scan_delay_s = max_scan_delay_s;

@@ -1,3 +1,4 @@
+pub mod noise_level;
 pub mod ransac;
-pub mod screen;
+pub mod static_points;
 pub mod unwrap;

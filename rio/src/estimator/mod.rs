@@ -14,15 +14,17 @@
 //! ```
 //! docs/rio.md describes every step and its configuration.
 
+mod doppler;
 mod report;
 mod scan;
 
 pub use report::{BudgetSkips, ScanReport, StageTimes, UpdateCounts};
 
 use crate::config::RioConfig;
+use crate::doppler::noise_level::DopplerNoiseLevel;
 use crate::models::{Calibration, RadarExtrinsics};
 use crate::trails::Trails;
-use eskf::{CloneFifo, Filter, LandmarkPool, Result, Time};
+use eskf::{BlockId, CloneFifo, Filter, LandmarkPool, Result, Time};
 use nalgebra::{DMatrix, Vector3};
 use sensors::imu::{ImuBlocks, ImuInit, ImuInterval, ImuProcessModel, ImuState};
 use sensors::{Extrinsics, ImuSample, RadarScan};
@@ -79,6 +81,10 @@ pub struct RioEstimator {
     trail_stage_s: f64,
     /// Scans in a row whose Doppler update failed its gate (`gating.doppler_reset_after`).
     doppler_rejected_in_a_row: usize,
+    /// The radar's noise as its Doppler residuals show it (doppler::noise_level).
+    noise_level: DopplerNoiseLevel,
+    /// The radar time offset `δt`, when estimated (`[time_offset]`).
+    time_offset: Option<BlockId<f64>>,
 }
 
 impl RioEstimator {
@@ -99,6 +105,13 @@ impl RioEstimator {
         let clones = CloneFifo::new("clone", &[imu.position.any(), imu.orientation.any()], config.clones.count.max(1));
         let landmarks = LandmarkPool::new("landmark", config.landmarks.capacity);
         let process = ImuProcessModel::new(imu, config.imu);
+        let offset = &config.time_offset;
+        let time_offset = if offset.estimate {
+            Some(filter.add_block("radar time offset", offset.initial_s, &[offset.prior_sigma_s])?)
+        } else {
+            None
+        };
+        let noise_level = DopplerNoiseLevel::new(config.radar.doppler_sigma, config.radar.typical_direction_term());
         Ok(RioEstimator {
             config,
             filter,
@@ -114,6 +127,8 @@ impl RioEstimator {
             warnings: Vec::new(),
             trail_stage_s: 0.0,
             doppler_rejected_in_a_row: 0,
+            noise_level,
+            time_offset,
         })
     }
 
@@ -158,6 +173,25 @@ impl RioEstimator {
         &mut self.filter
     }
 
+    /// The radar noise learnt so far: Doppler σ (m/s) and the ratio of the true angular σ
+    /// to the configured one (docs/rio-models.md, "Radar noise from the data").
+    pub fn learnt_radar_noise(&self) -> (f64, f64) {
+        (self.noise_level.doppler_variance().sqrt(), self.noise_level.direction_scale().sqrt())
+    }
+
+    /// The radar time offset `δt`, s: a scan stamped `t` was measured at `t + δt`.
+    pub fn radar_time_offset(&self) -> f64 {
+        match self.time_offset {
+            Some(id) => *self.filter.state().get(id).expect("the time-offset block lives as long as the estimator"),
+            None => self.config.time_offset.initial_s,
+        }
+    }
+
+    /// The IMU time at which `scan` was measured (its stamp plus the time offset).
+    pub fn measurement_time(&self, scan: &RadarScan) -> Time {
+        scan.t.plus_seconds(self.radar_time_offset())
+    }
+
     pub fn landmark_count(&self) -> usize {
         self.landmarks.len()
     }
@@ -190,10 +224,12 @@ impl RioEstimator {
         }
         let mut reports = Vec::new();
         while let Some(scan) = self.pending.front() {
-            if scan.t > sample.t {
+            let at = self.measurement_time(scan);
+            if at > sample.t {
                 break;
             }
-            let scan = self.pending.pop_front().expect("front exists");
+            // From here on the scan's time is its measurement time on the IMU's clock.
+            let scan = RadarScan { t: at, ..self.pending.pop_front().expect("front exists") };
             let late = scan.t < self.last_imu.t;
             if !late && scan.t > self.last_imu.t {
                 let at_scan = interpolate(&self.last_imu, &sample, scan.t);

@@ -45,6 +45,22 @@ pub struct ScanReport {
     pub unwrap: UnwrapCounts,
     /// RANSAC inliers (0 when RANSAC failed).
     pub ransac_inliers: usize,
+    /// The static points the Doppler stage used: RANSAC's consensus re-selected at the
+    /// scan's own noise level (doppler::static_points); 0 when RANSAC failed.
+    pub static_points: usize,
+    /// The spread of the static points' standardised Doppler residuals (1 when the
+    /// working noise level is right; 0 when not measured).
+    pub doppler_scale: f64,
+    /// The bias-compensated Doppler update's gate statistic (squared Mahalanobis distance
+    /// of the 3-vector innovation, χ²(3) if consistent; 0 when there was none).
+    pub doppler_nis: f64,
+    /// The radar time offset after this scan, s (`[time_offset]`; the scan's `t` is its
+    /// stamp plus the offset it was processed with).
+    pub time_offset_s: f64,
+    /// The radar noise learnt after this scan (doppler::noise_level): the Doppler σ, m/s,
+    /// and the true angular σ over the configured one.
+    pub learnt_doppler_sigma: f64,
+    pub learnt_angle_scale: f64,
     /// Why RANSAC found no ego-velocity, if it did not.
     pub ransac_failure: Option<String>,
     pub doppler: UpdateCounts,

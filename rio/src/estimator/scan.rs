@@ -1,25 +1,16 @@
 //! The per-scan pipeline of the estimator.
 
-use super::{LandmarkTrack, RioEstimator, ScanReport, UpdateCounts};
-use crate::config::DopplerModel;
-use crate::doppler::ransac::estimate_ego_velocity;
-use crate::doppler::screen::screen;
-use crate::doppler::unwrap::unwrap_points;
+use super::doppler::counts;
+use super::{LandmarkTrack, RioEstimator, ScanReport};
 use crate::matching::associate::{associate, UncertainPoint};
-use crate::models::doppler::radar_velocity;
 use crate::models::{
-    initialize_landmark, DopplerVelocity, EgoVelocity, LandmarkDistance, LandmarkObservation, PoseBlocks,
-    TrailDistance, TrailObservation,
+    initialize_landmark, LandmarkDistance, LandmarkObservation, PoseBlocks, TrailDistance, TrailObservation,
 };
 use crate::preprocess::filter_points;
-use eskf::{Result, UpdateReport};
+use eskf::Result;
 use nalgebra::{Matrix3, Vector3};
 use sensors::{RadarPoint, RadarScan};
 use std::time::Instant;
-
-fn counts(r: &UpdateReport) -> UpdateCounts {
-    UpdateCounts { accepted: r.accepted_groups(), rejected: r.rejected_groups() }
-}
 
 impl RioEstimator {
     /// Runs one scan at the state's current time (the caller propagated to it).
@@ -43,45 +34,8 @@ impl RioEstimator {
         let mut stages =
             crate::estimator::StageTimes { preprocess: started.elapsed().as_secs_f64(), ..Default::default() };
 
-        // Doppler: unwrap against the predicted radar velocity, RANSAC, update.
-        let (imu, state) = (&self.imu, self.filter.state());
-        let v_r =
-            radar_velocity(state, imu.velocity, imu.orientation, imu.gyro_bias, &self.extrinsics, &self.last_imu.gyro)?;
-        let points = match unwrap_points(&filtered.points, &v_r, &cfg.doppler_unwrap) {
-            Ok(u) => {
-                report.unwrap = u.counts;
-                u.points
-            }
-            Err(e) => {
-                report.warnings.push(format!("Doppler unwrapping skipped: {e}"));
-                filtered.points.clone()
-            }
-        };
-        let static_points: Option<Vec<RadarPoint>> = match estimate_ego_velocity(&points, &cfg.ransac, self.scan_index)
-        {
-            Ok(est) => {
-                report.ransac_inliers = est.inliers.len();
-                Some(est.inliers.iter().map(|&i| points[i]).collect())
-            }
-            Err(e) => {
-                report.ransac_failure = Some(e.to_string());
-                None
-            }
-        };
-        if let (true, Some(inliers)) = (cfg.updates.doppler, &static_points) {
-            match cfg.updates.doppler_model {
-                DopplerModel::PerPoint => {
-                    let (gyro, sigma) = (self.last_imu.gyro, cfg.radar.doppler_sigma);
-                    let mut model = DopplerVelocity::new(&self.imu, self.extrinsics, gyro, inliers, sigma)?;
-                    model.probability = cfg.gating.doppler;
-                    model.point_noise = Some(cfg.radar.point_noise());
-                    report.doppler = counts(&self.filter.update(&model)?);
-                }
-                DopplerModel::BiasCompensated => {
-                    self.compensated_doppler_update(inliers, points.len(), &cfg, &mut report)?;
-                }
-            }
-        }
+        // Doppler: unwrap, RANSAC, the static points at the scan's noise level, update.
+        let (points, static_points) = self.doppler_stage(&filtered.points, &cfg, &mut report)?;
 
         stage(&mut stages.doppler);
 
@@ -222,75 +176,13 @@ impl RioEstimator {
         report.active_trails = self.trails.len();
         report.landmarks = self.landmarks.len();
         report.clones = self.clones.len();
+        (report.learnt_doppler_sigma, report.learnt_angle_scale) = self.learnt_radar_noise();
+        report.time_offset_s = self.radar_time_offset();
         self.check_health(&mut report)?;
         stages.bookkeeping = lap.elapsed().as_secs_f64();
         report.stages = stages;
         report.processing_s = started.elapsed().as_secs_f64();
         Ok(report)
-    }
-
-    /// The bias-compensated Doppler update (models::EgoVelocity): leave out the points that
-    /// fail the per-point test about the scan's own fit (doppler::screen), then update
-    /// with the rest compressed into one radar-velocity measurement.
-    fn compensated_doppler_update(
-        &mut self,
-        inliers: &[RadarPoint],
-        candidates: usize,
-        cfg: &crate::config::RioConfig,
-        report: &mut ScanReport,
-    ) -> Result<()> {
-        let (gyro, sigma, noise) = (self.last_imu.gyro, cfg.radar.doppler_sigma, cfg.radar.point_noise());
-        let gate = eskf::chi2::quantile_cached(cfg.gating.doppler, 1);
-        let (imu, ext, state) = (&self.imu, self.extrinsics, self.filter.state());
-        let build = |points: &[RadarPoint]| EgoVelocity::from_points(state, imu, ext, gyro, points, sigma, &noise);
-        let mut screened_out = 0;
-        let built = build(inliers).and_then(|first| {
-            let kept = screen(inliers, &first.measured, &noise, sigma, gate);
-            screened_out = inliers.len() - kept.len();
-            if screened_out == 0 {
-                Ok((first, kept.len()))
-            } else {
-                build(&kept).map(|m| (m, kept.len()))
-            }
-        });
-        report.doppler.rejected = screened_out;
-        let (mut model, kept) = match built {
-            Ok(b) => b,
-            Err(e) => {
-                report.warnings.push(format!("no Doppler update: {e}"));
-                return Ok(());
-            }
-        };
-        model.probability = cfg.gating.doppler;
-        let mut whole = counts(&self.filter.update(&model)?);
-        // Only a scan most of whose points agree on one velocity counts against the filter:
-        // a scan of clutter is rejected on its own merits.
-        let credible = inliers.len() >= 6 && 2 * inliers.len() >= candidates;
-        if whole.accepted > 0 {
-            self.doppler_rejected_in_a_row = 0;
-        } else if credible {
-            self.doppler_rejected_in_a_row += 1;
-        }
-        let reset_after = cfg.gating.doppler_reset_after;
-        if reset_after > 0 && self.doppler_rejected_in_a_row >= reset_after {
-            // The velocity changed in a way the IMU model missed: widen its covariance by
-            // the innovation (twice its size, in every direction) and take the scan.
-            let residual = eskf::MeasurementModel::linearize(&model, self.filter.state())?.residual;
-            let size = residual.iter().map(|r| r * r).sum::<f64>().sqrt();
-            let widen = nalgebra::DMatrix::<f64>::identity(3, 3) * (2.0 * size).powi(2);
-            self.filter.add_noise(self.imu.velocity, &widen)?;
-            whole = counts(&self.filter.update(&model)?);
-            report.warnings.push(format!(
-                "{} Doppler updates in a row failed the gate: velocity covariance widened by ({:.2} m/s)² and the scan {}",
-                self.doppler_rejected_in_a_row,
-                2.0 * size,
-                if whole.accepted > 0 { "taken" } else { "still rejected" }
-            ));
-            self.doppler_rejected_in_a_row = 0;
-        }
-        report.doppler.accepted = whole.accepted * kept;
-        report.doppler.rejected += whole.rejected * kept;
-        Ok(())
     }
 
     /// Promotes trails detected long enough into the landmark pool, from their newest

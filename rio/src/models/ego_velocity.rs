@@ -49,19 +49,56 @@ pub struct EgoVelocity {
     pub gyro: Vector3<f64>,
     /// The scan's least-squares radar velocity `z`, radar frame, m/s (attenuated).
     pub measured: Vector3<f64>,
-    /// Its covariance `R = Λ⁻¹`.
+    /// Its covariance `R = max(1, s²) Λ⁻¹`.
     pub covariance: Matrix3<f64>,
+    /// `s²`: the scan's weighted residual variance over what its noise model predicts.
+    pub scatter: f64,
     /// The errors-in-variables attenuation `A = Λ⁻¹ S` (zero for exact directions).
     pub attenuation: Matrix3<f64>,
     /// Chi-squared probability of the gate on the whole 3-vector.
     pub probability: f64,
+    /// The radar time offset, when estimated (docs/rio-models.md, "Radar time offset").
+    pub time_offset: Option<TimeShift>,
+}
+
+/// How the prediction moves with the radar time offset `δt`: the scan was processed at
+/// the offset `processed_at`; at another `δt` the radar velocity is, to first order,
+/// `v_R + (δt − processed_at) rate`, with `rate = dv_R/dt` at the scan (a constant of
+/// the update, like `A`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeShift {
+    pub block: BlockId<f64>,
+    /// s.
+    pub processed_at: f64,
+    /// `dv_R/dt`, radar frame, m/s².
+    pub rate: Vector3<f64>,
+}
+
+/// The noise model behind an [`EgoVelocity`] measurement (docs/rio-models.md, "Radar
+/// noise from the data").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EgoVelocityNoise<'a> {
+    /// Doppler σ of the weights, m/s.
+    pub doppler_sigma: f64,
+    /// Detection noise whose direction term weights the points.
+    pub point_noise: &'a PointNoise,
+    /// `κ`: the true direction-noise variance over `point_noise`'s, for the attenuation
+    /// (1: `point_noise` is the truth; 0: exact directions).
+    pub direction_scale: f64,
+    /// The fraction of a static point's residual variance left by the selection of the
+    /// points (1: none; doppler::static_points::clipped_variance for a clip).
+    pub kept_variance: f64,
+}
+
+impl<'a> EgoVelocityNoise<'a> {
+    /// The configured noise taken as the truth, points not clipped.
+    pub fn configured(doppler_sigma: f64, point_noise: &'a PointNoise) -> Self {
+        EgoVelocityNoise { doppler_sigma, point_noise, direction_scale: 1.0, kept_variance: 1.0 }
+    }
 }
 
 impl EgoVelocity {
-    /// The measurement from `points` (static, radar frame) with Doppler noise `sigma` and
-    /// detection noise `point_noise`, weighted at the radar velocity of `state`. Fails for
-    /// fewer than three points, points that do not span three directions, degenerate or
-    /// non-finite points, or a non-positive `sigma`.
+    /// [`EgoVelocity::from_points_with`] with the configured noise taken as the truth.
     pub fn from_points<'a>(
         state: &State,
         imu: &ImuBlocks,
@@ -71,44 +108,70 @@ impl EgoVelocity {
         sigma: f64,
         point_noise: &PointNoise,
     ) -> Result<Self> {
+        Self::from_points_with(state, imu, extrinsics, gyro, points, &EgoVelocityNoise::configured(sigma, point_noise))
+    }
+
+    /// The measurement from `points` (static, radar frame), weighted at the radar velocity
+    /// of `state` by `noise`. Its covariance is the scan's own: `R = max(1, s²) Λ⁻¹`, with
+    /// `s²` the weighted residual variance of the fit over its `n − 3` degrees of freedom
+    /// (the noise model is a floor, never an upper bound). Fails for fewer than four
+    /// points, points that do not span three directions, degenerate or non-finite points,
+    /// or a non-positive `sigma`.
+    pub fn from_points_with<'a>(
+        state: &State,
+        imu: &ImuBlocks,
+        extrinsics: RadarExtrinsics,
+        gyro: Vector3<f64>,
+        points: impl IntoIterator<Item = &'a RadarPoint>,
+        noise: &EgoVelocityNoise,
+    ) -> Result<Self> {
+        let sigma = noise.doppler_sigma;
         check_sigma(NAME, "doppler sigma", sigma)?;
         if !gyro.iter().all(|w| w.is_finite()) {
             return Err(FilterError::model(NAME, format!("gyroscope reading {gyro:?} is not finite")));
         }
         let v_hat = radar_velocity(state, imu.velocity, imu.orientation, imu.gyro_bias, &extrinsics, &gyro)?;
         let (mut info, mut spurious, mut rhs) = (Matrix3::zeros(), Matrix3::zeros(), Vector3::zeros());
-        let mut n = 0;
+        let mut weighted = Vec::new();
         for p in points {
             let point = DopplerPoint::new(&p.position, p.doppler)?;
             let u = point.direction;
-            let sigma_u = direction_covariance(&p.position, point_noise)?;
+            let sigma_u = direction_covariance(&p.position, noise.point_noise)?;
             let weight = 1.0 / (sigma * sigma + (v_hat.transpose() * sigma_u * v_hat)[(0, 0)]);
             info += u * u.transpose() * weight;
-            spurious += sigma_u * weight;
+            spurious += sigma_u * (weight * noise.direction_scale);
             rhs -= u * (point.doppler * weight);
-            n += 1;
+            weighted.push((u, point.doppler, weight));
         }
-        if n < 3 {
-            return Err(FilterError::model(NAME, format!("{n} points: at least 3 are needed for a 3D velocity")));
+        let n = weighted.len();
+        if n < 4 {
+            return Err(FilterError::model(
+                NAME,
+                format!("{n} points: at least 4 are needed for a 3D velocity and its scatter"),
+            ));
         }
         let eig = SymmetricEigen::new(info);
         let (lo, hi) = (eig.eigenvalues.min(), eig.eigenvalues.max());
         if lo.is_nan() || lo <= 1e-9 * hi.max(1e-300) {
             return Err(FilterError::model(NAME, format!("{n} points do not span three directions")));
         }
-        let covariance =
+        let inverse =
             eig.eigenvectors * Matrix3::from_diagonal(&eig.eigenvalues.map(|l| 1.0 / l)) * eig.eigenvectors.transpose();
-        let covariance = 0.5 * (covariance + covariance.transpose());
+        let inverse = 0.5 * (inverse + inverse.transpose());
+        let measured = inverse * rhs;
+        let scatter = residual_variance_ratio(&weighted, &measured) / noise.kept_variance;
         Ok(EgoVelocity {
             velocity: imu.velocity,
             orientation: imu.orientation,
             gyro_bias: imu.gyro_bias,
             extrinsics,
             gyro,
-            measured: covariance * rhs,
-            covariance,
-            attenuation: covariance * spurious,
+            measured,
+            covariance: inverse * scatter.max(1.0),
+            attenuation: inverse * spurious,
+            scatter,
             probability: DEFAULT_GATE_PROBABILITY,
+            time_offset: None,
         })
     }
 
@@ -118,6 +181,12 @@ impl EgoVelocity {
     pub fn compensated(&self) -> Option<Vector3<f64>> {
         (Matrix3::identity() - self.attenuation).try_inverse().map(|m| m * self.measured)
     }
+}
+
+/// `s² = Σ w_i (d_i + u_iᵀ z)² / (n − 3)` of `(u_i, d_i, w_i)` about the fit `z`.
+fn residual_variance_ratio(points: &[(Vector3<f64>, f64, f64)], fit: &Vector3<f64>) -> f64 {
+    let sum: f64 = points.iter().map(|(u, d, w)| w * (d + u.dot(fit)).powi(2)).sum();
+    sum / (points.len() as f64 - 3.0)
 }
 
 /// `Σ_u = (I − u uᵀ) Σ_r (I − u uᵀ) / |r|²`: the covariance of the unit direction of a
@@ -138,7 +207,12 @@ impl MeasurementModel for EgoVelocity {
             RadarVelocity::at(state, self.velocity, self.orientation, self.gyro_bias, &self.extrinsics, &self.gyro)?;
         let kept = Matrix3::identity() - self.attenuation;
         let mut lin = Linearization::new(3);
-        lin.residual.copy_from_slice((self.measured - kept * v.value).as_slice());
+        let mut predicted = v.value;
+        if let Some(shift) = &self.time_offset {
+            predicted += shift.rate * (state.get(shift.block)? - shift.processed_at);
+            lin.set_jacobian(shift.block, 0, &(kept * shift.rate));
+        }
+        lin.residual.copy_from_slice((self.measured - kept * predicted).as_slice());
         lin.set_jacobian(self.velocity, 0, &(kept * v.d_velocity));
         lin.set_jacobian(self.orientation, 0, &(kept * v.d_orientation));
         lin.set_jacobian(self.gyro_bias, 0, &(kept * v.d_gyro_bias));

@@ -22,7 +22,7 @@ pub mod landmark_init;
 pub mod trail_distance;
 
 pub use doppler::{DopplerPoint, DopplerVelocity};
-pub use ego_velocity::{direction_covariance, EgoVelocity};
+pub use ego_velocity::{direction_covariance, EgoVelocity, EgoVelocityNoise, TimeShift};
 pub use extrinsics::{Calibration, RadarExtrinsics};
 pub use landmark_distance::{LandmarkDistance, LandmarkObservation};
 pub use landmark_init::{initialize_landmark, LandmarkInit};
@@ -106,6 +106,19 @@ impl PointNoise {
                 Err(FilterError::model("point noise", format!("isotropic sigma {sigma} is not finite")))
             }
             PointNoise::Spherical(s) => spherical_point_covariance(point, s),
+        }
+    }
+
+    /// The same noise with its angular sigmas times `factor` (the range σ kept; an
+    /// isotropic σ, which has no angular part of its own, is scaled whole).
+    pub fn with_angles_scaled(&self, factor: f64) -> PointNoise {
+        match *self {
+            PointNoise::Isotropic { sigma } => PointNoise::Isotropic { sigma: sigma * factor },
+            PointNoise::Spherical(s) => PointNoise::Spherical(SphericalSigmas {
+                azimuth: s.azimuth * factor,
+                elevation: s.elevation * factor,
+                ..s
+            }),
         }
     }
 }

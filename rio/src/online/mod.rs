@@ -106,7 +106,7 @@ impl OnlineEstimator {
     /// scan older than the filter's time (later than `max_scan_delay_s`) is fused at the
     /// filter's time, with a warning in its report, and counted in [`too_late`](Self::too_late).
     pub fn push_scan(&mut self, scan: RadarScan) {
-        if scan.t < self.core.time() {
+        if self.core.measurement_time(&scan) < self.core.time() {
             self.too_late += 1;
         }
         self.core.push_scan(scan);

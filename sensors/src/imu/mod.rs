@@ -7,6 +7,7 @@
 //! Everything here is pure and framework-agnostic; the SO(3) maps are the
 //! framework's (`eskf::so3`), the project's single definition of them.
 
+mod gauge;
 mod initialization;
 mod noise;
 mod process_model;
@@ -15,6 +16,7 @@ mod state;
 mod strapdown;
 mod transition;
 
+pub use gauge::define_world_frame;
 pub use initialization::{init_from_rest, init_from_state, ImuInit, InitSigmas, RestInitConfig};
 pub use noise::ImuNoise;
 pub use process_model::{ImuBlocks, ImuInterval, ImuProcessModel};

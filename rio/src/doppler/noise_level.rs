@@ -1,0 +1,205 @@
+//! How noisy the radar really is, learnt from the Doppler residuals of its static points.
+//!
+//! The residual of a static point about the radar velocity `v`, `r = d + ũᵀ v`, is the
+//! Doppler noise plus the direction noise seen at that speed (docs/rio-models.md,
+//! "Radar noise from the data"):
+//!
+//! ```text
+//! E[r²] = a + κ c,   c = vᵀ Σ_u v   (Σ_u: the direction covariance of the configured angular sigmas)
+//! ```
+//!
+//! `a` is the Doppler noise variance and `κ` the ratio of the true to the configured
+//! angular variance. At rest `c ≈ 0` and the scans measure `a`; moving, they measure `κ`.
+//! Both are fitted by weighted least squares over the scans (each scan one equation,
+//! `Σ r² = n a + κ Σ c`, with the variance of a sum of squares as its weight), with
+//! exponential forgetting and a weak prior at the configuration, and kept non-negative.
+//!
+//! Two biases that made an earlier version of this fit read 0.4–0.8 of the truth are
+//! removed by its callers: the residuals are taken about the attenuation-compensated
+//! velocity, so the fit absorbs 3 degrees of freedom and no more, and the points are
+//! selected at the scan's own noise level (doppler::static_points) with the variance the
+//! clipping removes put back, so a low estimate cannot narrow its own selection.
+
+use nalgebra::{Matrix2, Vector2};
+
+/// Forgetting per scan: a memory of about 300 scans (20 s at 15 Hz). The noise is a
+/// property of the sensor; the memory only lets a wrong start be forgotten.
+const FORGETTING: f64 = 1.0 - 1.0 / 300.0;
+
+/// Weight of the prior (the configured noise), in static points: a few scans' worth, so
+/// that data outweighs it within a second of rest (for `a`) or of motion (for `κ`).
+const PRIOR_POINTS: f64 = 30.0;
+
+/// Speed at which the prior on `κ` is weighted, m/s: a typical speed of a small drone.
+const PRIOR_SPEED: f64 = 1.0;
+
+/// Largest accepted `κ`: angular noise three times the configured one. Beyond it the
+/// residuals are not direction noise (timing, vibration, moving targets) and the
+/// attenuation they would imply is not credible.
+pub const MAX_DIRECTION_SCALE: f64 = 9.0;
+
+/// The running fit of `E[r²] = a + κ c` over the scans.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DopplerNoiseLevel {
+    /// Normal equations of the scans (forgotten per scan).
+    normal: Matrix2<f64>,
+    rhs: Vector2<f64>,
+    /// The prior's normal equations (never forgotten).
+    prior_normal: Matrix2<f64>,
+    prior_rhs: Vector2<f64>,
+    estimate: Vector2<f64>,
+    /// Points observed, forgotten as the equations are.
+    points: f64,
+}
+
+/// One scan's static points, as the fit needs them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScanResiduals {
+    /// Points.
+    pub n: usize,
+    /// `Σ r²`, (m/s)², already corrected for the fit's 3 degrees of freedom and the
+    /// variance the selection clipped.
+    pub sum_squares: f64,
+    /// `Σ c`, (m/s)²: the direction terms at the configured angular noise.
+    pub sum_direction_terms: f64,
+}
+
+impl DopplerNoiseLevel {
+    /// Starts at the configured Doppler σ (m/s) and `κ = 1`; `typical_direction_term` is
+    /// `c` of a typical point at 1 m/s, (m/s)² (it scales the prior on `κ`).
+    pub fn new(doppler_sigma: f64, typical_direction_term: f64) -> Self {
+        let a0 = doppler_sigma * doppler_sigma;
+        let c0 = typical_direction_term * PRIOR_SPEED * PRIOR_SPEED;
+        // A point's r² has variance 2 (a + κ c)²: the prior weighs PRIOR_POINTS of them.
+        let prior_normal =
+            Matrix2::new(PRIOR_POINTS / (2.0 * a0 * a0), 0.0, 0.0, PRIOR_POINTS * c0 * c0 / (2.0 * (a0 + c0).powi(2)));
+        let estimate = Vector2::new(a0, 1.0);
+        DopplerNoiseLevel {
+            normal: Matrix2::zeros(),
+            rhs: Vector2::zeros(),
+            prior_normal,
+            prior_rhs: prior_normal * estimate,
+            estimate,
+            points: 0.0,
+        }
+    }
+
+    /// The Doppler noise variance `a`, (m/s)².
+    pub fn doppler_variance(&self) -> f64 {
+        self.estimate[0]
+    }
+
+    /// `κ`: the true angular variance over the configured one (0 for exact directions).
+    pub fn direction_scale(&self) -> f64 {
+        self.estimate[1]
+    }
+
+    /// Static points the estimate rests on (forgotten as the data is).
+    pub fn points(&self) -> f64 {
+        self.points
+    }
+
+    /// Adds one scan and refits. Scans of fewer than 4 points or with non-finite sums add
+    /// nothing but the forgetting.
+    pub fn observe(&mut self, scan: &ScanResiduals) {
+        self.normal *= FORGETTING;
+        self.rhs *= FORGETTING;
+        self.points *= FORGETTING;
+        let usable = scan.n >= 4
+            && scan.sum_squares.is_finite()
+            && scan.sum_direction_terms.is_finite()
+            && scan.sum_squares >= 0.0
+            && scan.sum_direction_terms >= 0.0;
+        if usable {
+            let n = scan.n as f64;
+            let x = Vector2::new(n, scan.sum_direction_terms);
+            // Var(Σ r²) = 2 Σ (a + κ c)² ≈ 2 n v̄², v̄ the mean variance at the current fit
+            // (floored so that a noise-free sensor's zero does not divide).
+            let mean = (self.estimate.dot(&x) / n).max(1e-12 * self.prior_scale());
+            let weight = 1.0 / (2.0 * n * mean * mean);
+            self.normal += x * x.transpose() * weight;
+            self.rhs += x * (scan.sum_squares * weight);
+            self.points += n;
+        }
+        self.estimate = self.solve();
+    }
+
+    fn prior_scale(&self) -> f64 {
+        self.prior_rhs[0] / self.prior_normal[(0, 0)]
+    }
+
+    /// The non-negative least-squares solution of the data and prior equations.
+    fn solve(&self) -> Vector2<f64> {
+        let (m, b) = (self.normal + self.prior_normal, self.rhs + self.prior_rhs);
+        let mut x = m.try_inverse().map_or(self.estimate, |inv| inv * b);
+        // A negative component is clamped to zero and the other refitted alone.
+        if x[0] < 0.0 {
+            x = Vector2::new(0.0, (b[1] / m[(1, 1)]).max(0.0));
+        } else if x[1] < 0.0 {
+            x = Vector2::new((b[0] / m[(0, 0)]).max(0.0), 0.0);
+        }
+        x[1] = x[1].min(MAX_DIRECTION_SCALE);
+        x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sensors::trajectory::GaussianRng;
+
+    /// A scan of `n` static points with Doppler variance `a` and direction terms `c` at
+    /// angular scale `kappa`, with the sums a caller would give.
+    fn scan(rng: &mut GaussianRng, n: usize, a: f64, kappa: f64, c: f64) -> ScanResiduals {
+        let sum: f64 = (0..n).map(|_| (a + kappa * c) * rng.normal().powi(2)).sum();
+        ScanResiduals { n, sum_squares: sum, sum_direction_terms: n as f64 * c }
+    }
+
+    #[test]
+    fn rest_then_motion_recover_both_levels() {
+        // Configured 0.05 m/s; truth 0.03 m/s and twice the configured angular variance.
+        let (a, kappa, c1) = (0.03f64.powi(2), 2.0, 2e-3);
+        let mut level = DopplerNoiseLevel::new(0.05, c1);
+        let mut rng = GaussianRng::new(3);
+        for _ in 0..45 {
+            level.observe(&scan(&mut rng, 40, a, kappa, 1e-7));
+        }
+        assert!((level.doppler_variance().sqrt() - 0.03).abs() < 0.002, "{}", level.doppler_variance().sqrt());
+        assert!((level.direction_scale() - 1.0).abs() < 0.05, "rest says nothing of κ: {}", level.direction_scale());
+        for k in 0..300 {
+            let speed2 = 0.2 + (k % 10) as f64 * 0.2;
+            level.observe(&scan(&mut rng, 40, a, kappa, c1 * speed2));
+        }
+        assert!((level.direction_scale() - kappa).abs() < 0.15, "{}", level.direction_scale());
+        assert!((level.doppler_variance().sqrt() - 0.03).abs() < 0.003);
+    }
+
+    #[test]
+    fn exact_directions_give_no_direction_noise_and_stay_finite() {
+        let mut level = DopplerNoiseLevel::new(0.05, 2e-3);
+        for _ in 0..200 {
+            level.observe(&ScanResiduals { n: 30, sum_squares: 0.0, sum_direction_terms: 30.0 * 2e-3 });
+        }
+        assert!(level.direction_scale() < 0.01 && level.doppler_variance() < 1e-6);
+        assert!(level.direction_scale() >= 0.0 && level.doppler_variance() >= 0.0);
+    }
+
+    #[test]
+    fn unusable_scans_change_nothing_but_the_memory() {
+        let mut level = DopplerNoiseLevel::new(0.05, 2e-3);
+        let before = level.clone();
+        level.observe(&ScanResiduals { n: 3, sum_squares: 1.0, sum_direction_terms: 0.0 });
+        level.observe(&ScanResiduals { n: 30, sum_squares: f64::NAN, sum_direction_terms: 0.0 });
+        assert_eq!(level.estimate, before.estimate);
+        assert_eq!(level.points(), 0.0);
+    }
+
+    #[test]
+    fn residuals_far_beyond_direction_noise_are_capped() {
+        let mut level = DopplerNoiseLevel::new(0.05, 2e-3);
+        for _ in 0..300 {
+            level.observe(&ScanResiduals { n: 30, sum_squares: 30.0 * 1.0, sum_direction_terms: 30.0 * 2e-3 });
+        }
+        assert_eq!(level.direction_scale(), MAX_DIRECTION_SCALE);
+    }
+}
