@@ -25,6 +25,8 @@ pub enum FilterError {
     CovarianceBroken(String),
     #[error("{pool} is full ({capacity} entries)")]
     PoolFull { pool: String, capacity: usize },
+    #[error("the observability constraint is off: no unobservable directions were given")]
+    NoUnobservableDirections,
     #[error("model '{model}' failed: {message}")]
     Model { model: String, message: String },
 }

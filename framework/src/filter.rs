@@ -6,6 +6,7 @@ use crate::gating::{Gating, UpdateReport};
 use crate::manifold::Manifold;
 use crate::model::{Linearization, MeasurementModel, Noise, ProcessModel, Transition};
 use crate::state::{AnyBlockId, BlockId, BlockKind, State};
+use crate::unobservable::UnobservableDirections;
 use faer::Mat;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -39,6 +40,8 @@ pub struct Filter {
     scratch: UpdateScratch,
     transition: Option<Transition>,
     propagation: PropagationScratch,
+    /// N of the observability-constrained update; `None` (the default) leaves it off.
+    unobservable: Option<UnobservableDirections>,
 }
 
 /// Buffers of [`Filter::propagate`], reused across steps (one step allocates only
@@ -123,6 +126,7 @@ impl Filter {
         }
         check_prior(&name, cov, M::DOF)?;
         self.cov.append_independent(to_faer(cov).as_ref())?;
+        self.append_zero_unobservable_rows(M::DOF);
         Ok(self.state.insert(name, BlockKind::Fixed, Box::new(value), true).typed())
     }
 
@@ -196,6 +200,9 @@ impl Filter {
             None => None,
         };
         self.cov.augment(&index, jc.as_ref(), noise.as_ref().map(|m| m.as_ref()))?;
+        if let Some(u) = &mut self.unobservable {
+            u.augment(&index, jc.as_ref());
+        }
         Ok(self.state.insert(name, kind, Box::new(value), true).typed())
     }
 
@@ -215,6 +222,9 @@ impl Filter {
             }
         }
         self.cov.duplicate(&index)?;
+        if let Some(u) = &mut self.unobservable {
+            u.duplicate(&index);
+        }
         sources
             .iter()
             .zip(names)
@@ -230,7 +240,10 @@ impl Filter {
     pub fn remove(&mut self, id: impl Into<AnyBlockId>) -> Result<()> {
         let id = id.into();
         if let Some(range) = self.state.range(id)? {
-            self.cov.remove(range);
+            self.cov.remove(range.clone());
+            if let Some(u) = &mut self.unobservable {
+                u.remove(range);
+            }
         }
         self.state.remove(id)?;
         Ok(())
@@ -269,7 +282,10 @@ impl Filter {
     /// from now on it is a fixed parameter.
     pub fn stop_estimating(&mut self, id: impl Into<AnyBlockId>) -> Result<()> {
         let range = self.state.stop_estimating(id.into())?;
-        self.cov.remove(range);
+        self.cov.remove(range.clone());
+        if let Some(u) = &mut self.unobservable {
+            u.remove(range);
+        }
         Ok(())
     }
 
@@ -282,6 +298,7 @@ impl Filter {
             return Err(FilterError::AlreadyEstimated(self.state.name(id)?.to_string()));
         }
         self.cov.append_independent(to_faer(cov).as_ref())?;
+        self.append_zero_unobservable_rows(dof);
         self.state.start_estimating(id)?;
         Ok(())
     }
@@ -302,6 +319,7 @@ impl Filter {
         }
         check_prior("joint prior", cov, dof)?;
         self.cov.append_independent(to_faer(cov).as_ref())?;
+        self.append_zero_unobservable_rows(dof);
         for &id in ids {
             self.state.start_estimating(id)?;
         }
@@ -367,6 +385,9 @@ impl Filter {
         }
         self.transition = Some(tr);
         let propagated = self.cov.propagate(index, phi.as_ref(), q.as_ref());
+        if let (Ok(()), Some(u)) = (&propagated, &mut self.unobservable) {
+            u.propagate(index, phi.as_ref());
+        }
         self.propagation = scratch;
         if let Err(e) = propagated {
             self.state.restore_values(&mut trial);
@@ -398,7 +419,14 @@ impl Filter {
                 index.extend(r);
             }
         }
-        let h = Mat::from_fn(m, index.len(), |r, c| lin.jacobians[hcols[c].0].h[(r, hcols[c].1)]);
+        let mut h = Mat::from_fn(m, index.len(), |r, c| lin.jacobians[hcols[c].0].h[(r, hcols[c].1)]);
+        if let Some(u) = &mut self.unobservable {
+            if u.dim() != self.state.dim() {
+                return Err(FilterError::dim("unobservable directions (rows)", self.state.dim(), u.dim()));
+            }
+            // The constrained H* gates and updates: no information along N.
+            u.constrain(&index, h.as_mut());
+        }
         let noise = match &lin.noise {
             Noise::Diagonal(v) => Mat::from_fn(m, m, |i, j| if i == j { v[i] } else { 0.0 }),
             Noise::Full(r) => to_faer(r),
@@ -432,6 +460,9 @@ impl Filter {
                 }
             }
             self.cov.apply_block_transforms(&resets);
+            if let Some(u) = &mut self.unobservable {
+                u.apply_block_transforms(&resets);
+            }
         }
         Ok(report(true))
     }
@@ -452,6 +483,91 @@ impl Filter {
         let r = self.state.error_range(id)?;
         let d = self.cov.diagonal();
         Ok(r.map(|i| d[i].max(0.0).sqrt()).collect())
+    }
+}
+
+/// The observability-constrained update (docs/framework.md, "Observability-constrained update").
+impl Filter {
+    /// Switches the observability-constrained update on, with the unobservable
+    /// directions N (error-state dim x k) given per block: `(block, rows)` with `rows`
+    /// DOF(block) x k; estimated blocks not listed get zero rows. From now on the
+    /// filter keeps N in step with every layout change, propagation and error reset,
+    /// and every update uses the closest Jacobian `H*` with `H* N = 0`. Replaces any
+    /// N given before.
+    pub fn set_unobservable_directions(&mut self, rows: &[(AnyBlockId, DMatrix<f64>)]) -> Result<()> {
+        let Some((_, first)) = rows.first() else {
+            return Err(FilterError::dim("unobservable directions", "rows of at least one block", 0));
+        };
+        let k = first.ncols();
+        if k == 0 {
+            return Err(FilterError::dim("unobservable directions", "at least one direction", 0));
+        }
+        let mut ranges = Vec::with_capacity(rows.len());
+        for (i, (b, m)) in rows.iter().enumerate() {
+            if rows[..i].iter().any(|(o, _)| o == b) {
+                return Err(FilterError::DuplicateBlock(self.state.name(*b)?.to_string()));
+            }
+            ranges.push(self.checked_rows_range(*b, m, k)?);
+        }
+        let mut u = UnobservableDirections::zeros(self.state.dim(), k);
+        for (range, (_, m)) in ranges.into_iter().zip(rows) {
+            u.set_rows(range.start, |r, c| m[(r, c)], range.len());
+        }
+        self.unobservable = Some(u);
+        Ok(())
+    }
+
+    /// Switches the observability-constrained update off (the default) and forgets N.
+    pub fn clear_unobservable_directions(&mut self) {
+        self.unobservable = None;
+    }
+
+    /// N as the filter keeps it, or `None` while the constraint is off.
+    pub fn unobservable_directions(&self) -> Option<&UnobservableDirections> {
+        self.unobservable.as_ref()
+    }
+
+    /// One estimated block's rows of N (DOF x k).
+    pub fn unobservable_rows(&self, id: impl Into<AnyBlockId>) -> Result<DMatrix<f64>> {
+        let u = self.unobservable.as_ref().ok_or(FilterError::NoUnobservableDirections)?;
+        let rows = u.rows(self.state.error_range(id)?);
+        Ok(DMatrix::from_fn(rows.nrows(), rows.ncols(), |r, c| rows[(r, c)]))
+    }
+
+    /// Overwrites one estimated block's rows of N (DOF x k): for a block added with
+    /// [`add_block`](Self::add_block) or [`start_estimating`](Self::start_estimating)
+    /// (zero rows) whose value depends on the gauge, e.g. a landmark given in the world
+    /// frame, whose rows are `[I, −[l]× g]` for global position and yaw.
+    pub fn set_unobservable_rows(&mut self, id: impl Into<AnyBlockId>, rows: &DMatrix<f64>) -> Result<()> {
+        let k = self.unobservable.as_ref().ok_or(FilterError::NoUnobservableDirections)?.directions();
+        let range = self.checked_rows_range(id.into(), rows, k)?;
+        let u = self.unobservable.as_mut().expect("checked above");
+        u.set_rows(range.start, |r, c| rows[(r, c)], range.len());
+        Ok(())
+    }
+
+    /// The error-state range of `id` after checking that `rows` fits it (DOF x k, finite).
+    fn checked_rows_range(&self, id: AnyBlockId, rows: &DMatrix<f64>, k: usize) -> Result<std::ops::Range<usize>> {
+        let range = self.state.error_range(id)?;
+        let name = self.state.name(id)?;
+        if rows.nrows() != range.len() || rows.ncols() != k {
+            return Err(FilterError::dim(
+                format!("unobservable directions of '{name}'"),
+                format!("{} x {k}", range.len()),
+                format!("{} x {}", rows.nrows(), rows.ncols()),
+            ));
+        }
+        if !rows.iter().all(|v| v.is_finite()) {
+            return Err(FilterError::NonFinite(format!("unobservable directions of '{name}'")));
+        }
+        Ok(range)
+    }
+
+    /// A new block is independent of the gauge unless told otherwise: zero rows.
+    fn append_zero_unobservable_rows(&mut self, d: usize) {
+        if let Some(u) = &mut self.unobservable {
+            u.append_zeros(d);
+        }
     }
 }
 

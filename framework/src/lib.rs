@@ -11,6 +11,8 @@
 //! * [`ProcessModel`], [`MeasurementModel`], [`Linearization`]: what plug-ins implement.
 //! * [`check_jacobians`], [`check_process_jacobian`]: the public Jacobian checker;
 //!   [`strategies`] (feature `proptest`) generates random states for property tests.
+//! * [`UnobservableDirections`]: the opt-in observability-constrained update
+//!   ([`Filter::set_unobservable_directions`]).
 
 pub mod chi2;
 mod clone_fifo;
@@ -24,6 +26,7 @@ pub mod manifold;
 mod model;
 pub mod state;
 pub mod time;
+pub mod unobservable;
 
 #[cfg(feature = "proptest")]
 pub mod strategies;
@@ -41,6 +44,7 @@ pub use manifold::{so3, Manifold};
 pub use model::{BlockJacobian, Linearization, MeasurementModel, Noise, ProcessModel, Transition};
 pub use state::{AnyBlockId, BlockId, BlockInfo, BlockKind, State};
 pub use time::Time;
+pub use unobservable::UnobservableDirections;
 
 /// SO(3) as used for orientation blocks: a Hamilton unit quaternion.
 pub type So3 = nalgebra::UnitQuaternion<f64>;

@@ -250,7 +250,7 @@ impl Covariance {
 
 /// `x ← G x` for a short segment, G row-major d x d (d = x.len()).
 #[inline]
-fn transform_segment(x: &mut [f64], g: &[f64], buf: &mut [f64]) {
+pub(crate) fn transform_segment(x: &mut [f64], g: &[f64], buf: &mut [f64]) {
     if let (Ok(x3), Ok(g3)) = (<&mut [f64; 3]>::try_from(&mut *x), <&[f64; 9]>::try_from(g)) {
         // SO(3), the common case: unrolled.
         let [a, b, c] = *x3;
