@@ -145,7 +145,8 @@ impl Filter {
     /// `δy = Σ_b J_b δx_b + G n`, `n ~ N(0, R)`, giving `P_yy = J P Jᵀ + G R Gᵀ`, `P_y· = J P_·`.
     ///
     /// `jacobians` lists `(block, J_b)` with `J_b` of size DOF(M) x DOF(b); blocks that are
-    /// fixed parameters are ignored. `measurement` is `(G, R)`.
+    /// fixed parameters are ignored. `measurement` is `(G, R)`. With the observability
+    /// constraint on, the block's rows of N are `Σ_b J_b N_b`.
     pub fn augment<M: Manifold>(
         &mut self,
         name: impl Into<String>,
@@ -530,7 +531,7 @@ impl Filter {
     /// One estimated block's rows of N (DOF x k).
     pub fn unobservable_rows(&self, id: impl Into<AnyBlockId>) -> Result<DMatrix<f64>> {
         let u = self.unobservable.as_ref().ok_or(FilterError::NoUnobservableDirections)?;
-        let rows = u.rows(self.state.error_range(id)?);
+        let rows = u.rows(self.state.error_range(id)?)?;
         Ok(DMatrix::from_fn(rows.nrows(), rows.ncols(), |r, c| rows[(r, c)]))
     }
 

@@ -12,6 +12,7 @@
 mod project;
 
 use crate::covariance::transform_segment;
+use crate::error::{FilterError, Result};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par};
 use std::ops::Range;
@@ -43,8 +44,15 @@ impl UnobservableDirections {
     }
 
     /// The rows `range` of N (one block's, from `State::error_range`).
-    pub fn rows(&self, range: Range<usize>) -> MatRef<'_, f64> {
-        self.n.as_ref().subrows(range.start, range.len())
+    pub fn rows(&self, range: Range<usize>) -> Result<MatRef<'_, f64>> {
+        if range.start > range.end || range.end > self.dim() {
+            return Err(FilterError::dim(
+                "rows of the unobservable directions",
+                format!("within 0..{}", self.dim()),
+                format!("{range:?}"),
+            ));
+        }
+        Ok(self.n.as_ref().subrows(range.start, range.len()))
     }
 
     /// Number of directions k (columns of N).
