@@ -141,6 +141,33 @@ fn dense_joseph(p: &mut Mat<f64>, h: &Mat<f64>, noise: &Mat<f64>) {
     matmul(p.as_mut(), Accum::Add, ap.as_ref(), a.transpose(), 1.0, Par::Seq);
 }
 
+/// The filter with the unobservable directions of inertial odometry (global position
+/// and yaw) on its positions, orientations and landmarks, so every update is constrained.
+fn with_gauge(f: &Filter) -> Filter {
+    let mut f = f.clone();
+    let z = Vector3::z();
+    let rows: Vec<(AnyBlockId, DMatrix<f64>)> = f
+        .state()
+        .blocks()
+        .iter()
+        .filter(|b| b.offset.is_some() && !b.name.contains("_IR") && !["v", "ba", "bg"].contains(&b.name.as_str()))
+        .map(|b| {
+            let mut n = DMatrix::zeros(3, 4);
+            if b.type_name.contains("Quaternion") {
+                let q: UnitQuaternion<f64> = *f.state().get(b.id.typed()).unwrap();
+                n.view_mut((0, 3), (3, 1)).copy_from(&(q.inverse() * z));
+            } else {
+                let p: Vector3<f64> = *f.state().get(b.id.typed()).unwrap();
+                n.view_mut((0, 0), (3, 3)).fill_with_identity();
+                n.view_mut((0, 3), (3, 1)).copy_from(&-p.cross(&z));
+            }
+            (b.id, n)
+        })
+        .collect();
+    f.set_unobservable_directions(&rows).unwrap();
+    f
+}
+
 fn bench_update(c: &mut Criterion) {
     let mut g = c.benchmark_group("update_15_cols");
     for (landmarks, rows) in [(25usize, 10usize), (25, 50), (25, 200), (50, 50)] {
@@ -160,6 +187,15 @@ fn bench_update(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("sparse", &label), |b| {
             b.iter_batched(
                 || s.filter.clone(),
+                |mut f| f.apply("bench", &lin, Gating::Off).unwrap(),
+                BatchSize::SmallInput,
+            )
+        });
+        // The observability-constrained update, k = 4 (global position and yaw).
+        let constrained = with_gauge(&s.filter);
+        g.bench_function(BenchmarkId::new("sparse_constrained", &label), |b| {
+            b.iter_batched(
+                || constrained.clone(),
                 |mut f| f.apply("bench", &lin, Gating::Off).unwrap(),
                 BatchSize::SmallInput,
             )
