@@ -25,6 +25,7 @@ pub struct RioConfig {
     pub landmarks: LandmarkConfig,
     pub calibration: CalibrationConfig,
     pub time_offset: TimeOffsetConfig,
+    pub consistency: ConsistencyConfig,
     pub updates: UpdateSwitches,
     pub online: OnlineConfig,
 }
@@ -43,6 +44,7 @@ impl Default for RioConfig {
             landmarks: LandmarkConfig::default(),
             calibration: CalibrationConfig::default(),
             time_offset: TimeOffsetConfig::default(),
+            consistency: ConsistencyConfig::default(),
             updates: UpdateSwitches::default(),
             online: OnlineConfig::default(),
         }
@@ -300,6 +302,26 @@ impl TimeOffsetConfig {
     pub fn lookahead_s(&self) -> f64 {
         let spread = if self.estimate { 3.0 * self.prior_sigma_s } else { 0.0 };
         (spread - self.initial_s).max(0.0)
+    }
+}
+
+/// How the filter keeps what it cannot observe unobserved (docs/rio.md, "Starting").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ConsistencyConfig {
+    /// Observability-constrained updates (docs/framework.md): the filter keeps the
+    /// directions of global position and yaw through every operation and no radar update
+    /// gains information along them, as an EKF linearised at changing estimates otherwise
+    /// does. Default false: the directions are propagated from the start and never
+    /// re-anchored at the estimate, and on noisy flights they drift from it far enough
+    /// that the projection removes real velocity information (docs/rio.md, "Starting":
+    /// flight-a 0.49 % -> 4.4 %, flight-b diverges); the gauge start alone is the default.
+    pub observability_constrained: bool,
+}
+
+impl Default for ConsistencyConfig {
+    fn default() -> Self {
+        ConsistencyConfig { observability_constrained: false }
     }
 }
 

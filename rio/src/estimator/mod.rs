@@ -105,6 +105,9 @@ impl RioEstimator {
         let clones = CloneFifo::new("clone", &[imu.position.any(), imu.orientation.any()], config.clones.count.max(1));
         let landmarks = LandmarkPool::new("landmark", config.landmarks.capacity);
         let process = ImuProcessModel::new(imu, config.imu);
+        if config.consistency.observability_constrained {
+            constrain_gauge(&mut filter, &imu, &init.state)?;
+        }
         let offset = &config.time_offset;
         let time_offset = if offset.estimate {
             Some(filter.add_block("radar time offset", offset.initial_s, &[offset.prior_sigma_s])?)
@@ -257,6 +260,28 @@ impl RioEstimator {
         self.last_imu = sample;
         Ok(())
     }
+}
+
+/// The unobservable directions of radar-inertial odometry (docs/framework.md,
+/// "Observability-constrained update"): a global translation moves the position,
+/// `δp = I`, and a global rotation `δψ` about world z moves the position by `e_z × p`,
+/// the velocity by `e_z × v` and the body-frame orientation error by `R_WIᵀ e_z`
+/// (right perturbation). Biases and extrinsics do not move; clones and landmarks get
+/// their rows from the filter as they are added.
+fn constrain_gauge(filter: &mut Filter, imu: &ImuBlocks, state: &ImuState) -> Result<()> {
+    let ez = Vector3::z();
+    let mut position = DMatrix::<f64>::zeros(3, 4);
+    position.view_mut((0, 0), (3, 3)).fill_with_identity();
+    position.view_mut((0, 3), (3, 1)).copy_from(&ez.cross(&state.p));
+    let mut orientation = DMatrix::<f64>::zeros(3, 4);
+    orientation.view_mut((0, 3), (3, 1)).copy_from(&state.q.inverse_transform_vector(&ez));
+    let mut velocity = DMatrix::<f64>::zeros(3, 4);
+    velocity.view_mut((0, 3), (3, 1)).copy_from(&ez.cross(&state.v));
+    filter.set_unobservable_directions(&[
+        (imu.position.any(), position),
+        (imu.orientation.any(), orientation),
+        (imu.velocity.any(), velocity),
+    ])
 }
 
 /// The IMU sample at `t` between `a` and `b`, linearly interpolated.
