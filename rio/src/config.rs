@@ -306,7 +306,7 @@ impl TimeOffsetConfig {
 }
 
 /// How the filter keeps what it cannot observe unobserved (docs/rio.md, "Starting").
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ConsistencyConfig {
     /// Observability-constrained updates (docs/framework.md): the filter keeps the
@@ -317,12 +317,6 @@ pub struct ConsistencyConfig {
     /// that the projection removes real velocity information (docs/rio.md, "Starting":
     /// flight-a 0.49 % -> 4.4 %, flight-b diverges); the gauge start alone is the default.
     pub observability_constrained: bool,
-}
-
-impl Default for ConsistencyConfig {
-    fn default() -> Self {
-        ConsistencyConfig { observability_constrained: false }
-    }
 }
 
 /// Which updates run (ablations).
