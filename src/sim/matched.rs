@@ -3,9 +3,10 @@
 //! A consistency test (docs/montecarlo.md) asks whether the filter's covariance matches
 //! its errors when its noise model is right; on real data nobody knows the noise that well,
 //! and the estimator's defaults (RioConfig) are those of a real drone, with propeller
-//! vibration in the IMU noise. On simulated data the noise is known exactly, so the
-//! built-in flight and `rio montecarlo` tell the estimator what the simulator used,
-//! unless a configuration file is given.
+//! vibration in the IMU noise. On simulated data the noise is known exactly, so
+//! `--matched-noise` of `rio run`, `rio montecarlo` and `rio fly` tells the estimator what
+//! the simulator used: a consistency reference, not an acceptance figure
+//! (src/sim/estimator_noise.rs).
 
 use super::SimConfig;
 use rio::RioConfig;

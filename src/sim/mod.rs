@@ -11,10 +11,12 @@
 
 pub mod config;
 pub mod error;
+pub mod estimator_noise;
 pub mod flat_trajectory;
 pub mod imu;
 mod jet;
 pub mod matched;
+pub mod noise_scale;
 mod polynomial;
 pub mod radar;
 pub(crate) mod rng;
@@ -24,9 +26,11 @@ pub mod world;
 
 pub use config::SimConfig;
 pub use error::SimError;
+pub use estimator_noise::EstimatorNoise;
 pub use flat_trajectory::{FlatTrajectory, SegmentTiming, Waypoint};
 pub use imu::{ImuConfig, ImuTruth};
 pub use matched::matched_estimator_config;
+pub use noise_scale::{check_noise_scale, scale_sensor_noise, BadNoiseScale};
 pub use radar::{wrap_doppler, Mounting, PointTruth, RadarConfig, RadarModel};
 pub use scenario::{MissionConfig, RandomFlightConfig, Scenario};
 pub use simulation::{simulate, ScanTruth, SimStats, Simulation};
