@@ -81,7 +81,11 @@ fn aggregates_are_the_mean_and_spread_of_the_runs_and_nees_bounds_are_chi2() {
     assert!(close(c.in_bounds, inside as f64 / c.steps as f64));
     let csv = report.nees_csv();
     assert_eq!(csv.lines().count(), c.steps + 1);
-    assert!(csv.starts_with("variant,time_s,average_nees,lower,upper\nfull,"));
+    assert!(csv.starts_with("variant,time_s,average_nees,lower,upper,noise_scale\nfull,"));
+    // Without a sweep every run and aggregate is at the simulator's own noise (scale 1).
+    assert!(csv.lines().skip(1).all(|l| l.ends_with(",1")));
+    assert!(report.per_run.iter().all(|r| r.noise_scale == 1.0) && v.noise_scale == 1.0);
+    assert_eq!(report.noise_sweep.len(), 1);
     assert_eq!(config.variants.len(), 1);
     assert!(report.format_table().contains("NEES consistency (full): M = 3 runs"));
 }

@@ -67,7 +67,14 @@ const MONTECARLO_EXAMPLES: &str = "\
 Examples:
   rio montecarlo                                20 runs of the mission, seeds 1..=20
   rio montecarlo --runs 50 --ablations --jobs 2
-  rio montecarlo --runs 3 --config short.toml   e.g. scenario = \"random\", [random_flight] flight_s = 10";
+  rio montecarlo --runs 3 --config short.toml   e.g. scenario = \"random\", [random_flight] flight_s = 10
+  rio montecarlo --noise-scale 0.5,1,2,3        the same seeds with the sensors 0.5 to 3 times as noisy
+  rio montecarlo --noise-scale 1,2 --calibration-offset 0.4,20   does online calibration converge?
+  rio montecarlo --matched-noise                the consistency reference: the estimator told the noise
+
+The estimator runs on its defaults (RioConfig::default(), or --estimator-config), told only
+the simulated radar's Doppler aliasing limit, as a user who does not know their sensors'
+noise would run it; --matched-noise gives it the simulator's noise levels instead.";
 
 /// Options of `rio montecarlo`.
 #[derive(Debug, Args)]
@@ -89,13 +96,30 @@ pub struct MontecarloArgs {
     /// replaced by each run's).
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Estimator settings, a TOML file of rio::RioConfig (as `rio run --config`), used as
-    /// they are; each variant applies its ablation to them. Default: the built-in settings
-    /// with the simulated sensors' noise (IMU densities and random walks, radar sigmas),
-    /// as a consistency test needs.
+    /// Estimator settings, a TOML file of rio::RioConfig (as `rio run --config`); each
+    /// variant applies its ablation to them. Default: the built-in settings
+    /// (RioConfig::default()). Either way the estimator is told the simulated radar's Doppler
+    /// aliasing limit unless the file sets one.
     #[arg(long, value_name = "FILE")]
     pub estimator_config: Option<PathBuf>,
-    /// Output folder for montecarlo.json and montecarlo_nees.csv.
+    /// Give the estimator the simulated sensors' noise (IMU densities and bias random walks,
+    /// radar range, angle and Doppler sigmas, of every scale) in place of its own: the
+    /// consistency reference, not what a user gets.
+    #[arg(long)]
+    pub matched_noise: bool,
+    /// Sensor-noise sweep: run every seed once per scale, with the simulated IMU's
+    /// white-noise densities and bias random walks and the radar's range, azimuth,
+    /// elevation and Doppler sigmas times the scale (the estimator keeps its settings);
+    /// adds the per-scale table and montecarlo_noise_scale.svg/.png. Default: 1.
+    #[arg(long, value_name = "S1,S2,...", value_delimiter = ',', num_args = 1.., value_parser = parse_noise_scale)]
+    pub noise_scale: Vec<f64>,
+    /// Start every run's extrinsics M metres and DEG degrees per axis off the truth (as
+    /// tests/calibration_convergence.rs: translation minus (M, M, M), rotation by Euler
+    /// angles (DEG, DEG, DEG)), the calibration prior loosened to σ = M and DEG.
+    /// Default: start at the true extrinsics.
+    #[arg(long, value_name = "M,DEG", value_parser = parse_calibration_offset)]
+    pub calibration_offset: Option<rio_cli::montecarlo::CalibrationOffset>,
+    /// Output folder for montecarlo.json, montecarlo_nees.csv and the plots.
     #[arg(long, value_name = "DIR", default_value = DEFAULT_MONTECARLO_OUT)]
     pub out: PathBuf,
     /// Parallel runs. Default: one per core.
@@ -210,6 +234,15 @@ pub struct MavlinkArgs {
     /// MAVLink system id of the messages: the vehicle's (usually 1).
     #[arg(long, value_name = "ID", default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..), requires = "mavlink")]
     pub mavlink_sysid: u8,
+}
+
+fn parse_noise_scale(s: &str) -> Result<f64, String> {
+    let x: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
+    rio_cli::sim::check_noise_scale(x).map_err(|e| e.to_string())
+}
+
+fn parse_calibration_offset(s: &str) -> Result<rio_cli::montecarlo::CalibrationOffset, String> {
+    s.parse().map_err(|e: rio_cli::montecarlo::BadCalibrationOffset| e.to_string())
 }
 
 fn parse_endpoint(s: &str) -> Result<rio_cli::mavlink::Endpoint, String> {

@@ -1,5 +1,6 @@
-//! `rio montecarlo`: many seeded simulated runs in parallel; prints the aggregate table and
-//! writes montecarlo.json and montecarlo_nees.csv (docs/montecarlo.md).
+//! `rio montecarlo`: many seeded simulated runs in parallel, optionally at several sensor
+//! noise scales; prints the aggregate table and writes montecarlo.json, montecarlo_nees.csv
+//! and the plots (docs/montecarlo.md).
 
 use super::args::MontecarloArgs;
 use super::error::{CliError, CliResult};
@@ -7,7 +8,9 @@ use super::output::create_dir;
 use super::progress;
 use rio::Ablation;
 use rio_cli::montecarlo::{aggregate, run_all, MonteCarloConfig};
-use rio_cli::sim::SimConfig;
+use rio_cli::report::Plot;
+use rio_cli::sim::{EstimatorNoise, SimConfig};
+use std::path::Path;
 use std::time::Instant;
 
 pub const JSON_FILE: &str = "montecarlo.json";
@@ -28,6 +31,11 @@ pub fn montecarlo_command(args: &MontecarloArgs) -> CliResult<()> {
         sim.scenario = s.into();
     }
     sim.validate()?;
+    if let Some(twice) =
+        args.noise_scale.iter().enumerate().find_map(|(i, x)| args.noise_scale[..i].contains(x).then_some(x))
+    {
+        return Err(CliError::input(format!("--noise-scale: {twice} is given twice")));
+    }
     let estimator = match &args.estimator_config {
         Some(path) => super::run::load_config(path)?,
         None => rio::RioConfig::default(),
@@ -38,17 +46,21 @@ pub fn montecarlo_command(args: &MontecarloArgs) -> CliResult<()> {
         runs: args.runs as usize,
         seed_start: args.seed_start,
         variants: if args.ablations { ABLATIONS.to_vec() } else { vec![Ablation::Full] },
-        match_sensor_noise: args.estimator_config.is_none(),
+        estimator_noise: EstimatorNoise::matched_if(args.matched_noise),
+        noise_scales: if args.noise_scale.is_empty() { vec![1.0] } else { args.noise_scale.clone() },
+        calibration_offset: args.calibration_offset,
         ..MonteCarloConfig::default()
     };
     create_dir(&args.out)?;
 
     let began = Instant::now();
-    let bar = progress::bar("runs ", (config.runs * config.variants.len()) as u64);
+    let total = config.noise_scales.len() * config.runs * config.variants.len();
+    let bar = progress::bar("runs ", total as u64);
     let runs = run_all(&config, args.jobs.map(|j| j as usize), &|| bar.inc(1));
     bar.finish_and_clear();
     let wall_s = began.elapsed().as_secs_f64();
-    let report = aggregate(&config, runs);
+    let mut report = aggregate(&config, runs);
+    report.estimator_config = args.estimator_config.as_ref().map(|p| p.display().to_string());
     if report.variants.iter().all(|v| v.ok_runs == 0) {
         let why = report.per_run.iter().find_map(|r| r.error.clone()).unwrap_or_default();
         return Err(CliError::internal(format!("every run failed (first: {why})")));
@@ -62,16 +74,17 @@ pub fn montecarlo_command(args: &MontecarloArgs) -> CliResult<()> {
     };
     write(JSON_FILE, &format!("{json}\n"))?;
     write(NEES_FILE, &report.nees_csv())?;
-    let plot = rio_cli::report::montecarlo_nees_plot(&report);
-    write(rio_cli::report::MONTECARLO_NEES_FILE, &plot.svg)?;
-    let png = plot.png().map_err(|e| CliError::internal(format!("{}: {e}", plot.png_file())))?;
-    let png_path = args.out.join(plot.png_file());
-    std::fs::write(&png_path, png)
-        .map_err(|e| CliError::input(format!("{}: cannot write: {e}", png_path.display())))?;
+    write_plot(&args.out, &rio_cli::report::montecarlo_nees_plot(&report))?;
+    if !args.noise_scale.is_empty() {
+        write_plot(&args.out, &rio_cli::report::noise_scale_plot(&report))?;
+    }
     let failures: String = report
         .per_run
         .iter()
-        .filter_map(|r| r.error.as_ref().map(|e| format!("warning: seed {} failed: {e}\n", r.seed)))
+        .filter_map(|r| {
+            let at = if report.is_swept() { format!(" at noise ×{}", r.noise_scale) } else { String::new() };
+            r.error.as_ref().map(|e| format!("warning: seed {}{at} failed: {e}\n", r.seed))
+        })
         .collect();
     super::print_stdout(&format!(
         "{}{failures}\n{} runs in {wall_s:.1} s\noutput: {}\n",
@@ -80,4 +93,15 @@ pub fn montecarlo_command(args: &MontecarloArgs) -> CliResult<()> {
         args.out.display()
     ));
     Ok(())
+}
+
+/// Writes `plot` into `out` as SVG and PNG.
+fn write_plot(out: &Path, plot: &Plot) -> CliResult<()> {
+    let write = |name: &str, bytes: &[u8]| {
+        let p = out.join(name);
+        std::fs::write(&p, bytes).map_err(|e| CliError::input(format!("{}: cannot write: {e}", p.display())))
+    };
+    write(plot.file, plot.svg.as_bytes())?;
+    let png = plot.png().map_err(|e| CliError::internal(format!("{}: {e}", plot.png_file())))?;
+    write(&plot.png_file(), &png)
 }

@@ -1,12 +1,14 @@
-//! The aggregates of a Monte Carlo experiment: per variant the summary of every metric over
-//! its runs and the NEES consistency test, and how the full estimator compares with each
-//! ablation; the printed table and the NEES CSV.
+//! The aggregates of a Monte Carlo experiment: per noise scale and variant the summary of
+//! every metric over its runs and the NEES consistency test, and how the full estimator
+//! compares with each ablation; the printed table and the NEES CSV.
 
+use super::calibration_offset::CalibrationOffset;
 use super::consistency::{consistency, Consistency};
 use super::runner::{MonteCarloConfig, RunRecord};
 use super::stats::Summary;
+use super::sweep::{format_sweep_table, sweep_rows, SweepRow};
 use crate::eval::Metrics;
-use crate::sim::Scenario;
+use crate::sim::{EstimatorNoise, Scenario};
 use rio::Ablation;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -70,9 +72,10 @@ impl MetricSummaries {
     }
 }
 
-/// The aggregates of one estimator variant.
+/// The aggregates of one estimator variant at one sensor noise scale.
 #[derive(Clone, Debug, Serialize)]
 pub struct VariantReport {
+    pub noise_scale: f64,
     pub variant: Ablation,
     pub ok_runs: usize,
     pub failed_runs: usize,
@@ -85,6 +88,7 @@ pub struct VariantReport {
 /// full estimator's mean (> 1: the full estimator is better).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Comparison {
+    pub noise_scale: f64,
     pub variant: Ablation,
     pub final_drift_ratio: Option<f64>,
     pub mae_norm_ratio: Option<f64>,
@@ -97,10 +101,21 @@ pub struct MonteCarloReport {
     pub runs: usize,
     pub seed_start: u64,
     pub confidence: f64,
+    /// The estimator's noise model: "defaults" or "matched to the simulator".
+    pub estimator_noise: EstimatorNoise,
+    /// The estimator settings file the runs used, if any (set by the command line).
+    pub estimator_config: Option<String>,
+    /// The simulated sensors' noise scales, in run order.
+    pub noise_scales: Vec<f64>,
+    pub calibration_offset: Option<CalibrationOffset>,
+    /// Per scale, then variant.
     pub variants: Vec<VariantReport>,
-    /// Against the full estimator, for every other variant (empty without `Full`).
+    /// Against the full estimator at the same scale, for every other variant (empty without
+    /// `Full`).
     pub comparisons: Vec<Comparison>,
-    /// Per run (seed, variant) metrics.
+    /// The headline figures per scale and variant, in the units of the sweep table.
+    pub noise_sweep: Vec<SweepRow>,
+    /// Per run (scale, seed, variant) metrics.
     pub per_run: Vec<RunRecord>,
 }
 
@@ -118,49 +133,66 @@ pub fn variant_name(v: Ablation) -> &'static str {
 /// Aggregates the records of [`super::run_all`].
 pub fn aggregate(config: &MonteCarloConfig, per_run: Vec<RunRecord>) -> MonteCarloReport {
     let variants: Vec<VariantReport> = config
-        .variants
+        .noise_scales
         .iter()
-        .map(|&variant| {
-            let mine: Vec<&RunRecord> = per_run.iter().filter(|r| r.variant == variant).collect();
-            let ok: Vec<&RunRecord> = mine.iter().copied().filter(|r| r.metrics.is_some()).collect();
-            let metrics: Vec<&Metrics> = ok.iter().filter_map(|r| r.metrics.as_ref()).collect();
-            let series: Vec<&[(i64, f64)]> = ok.iter().map(|r| r.position_nees.as_slice()).collect();
-            VariantReport {
-                variant,
-                ok_runs: ok.len(),
-                failed_runs: mine.len() - ok.len(),
-                metrics: MetricSummaries::of(&metrics),
-                nees_consistency: consistency(&series, config.confidence),
-            }
+        .flat_map(|&scale| config.variants.iter().map(move |&variant| (scale, variant)))
+        .map(|(scale, variant)| {
+            let mine: Vec<&RunRecord> =
+                per_run.iter().filter(|r| r.variant == variant && r.noise_scale == scale).collect();
+            variant_report(scale, variant, &mine, config.confidence)
         })
         .collect();
-    let comparisons = match variants.iter().find(|v| v.variant == Ablation::Full) {
-        None => Vec::new(),
-        Some(full) => {
-            let ratio = |a: Option<Summary>, f: Option<Summary>| match (a, f) {
-                (Some(a), Some(f)) if f.mean > 0.0 => Some(a.mean / f.mean),
-                _ => None,
-            };
-            variants
-                .iter()
-                .filter(|v| v.variant != Ablation::Full)
-                .map(|v| Comparison {
-                    variant: v.variant,
-                    final_drift_ratio: ratio(v.metrics.final_drift_percent, full.metrics.final_drift_percent),
-                    mae_norm_ratio: ratio(v.metrics.mae_norm_m, full.metrics.mae_norm_m),
-                })
-                .collect()
-        }
-    };
+    let comparisons = config.noise_scales.iter().flat_map(|&s| compare(&variants, s)).collect();
     MonteCarloReport {
         scenario: config.sim.scenario,
         runs: config.runs,
         seed_start: config.seed_start,
         confidence: config.confidence,
+        estimator_noise: config.estimator_noise,
+        estimator_config: None,
+        noise_scales: config.noise_scales.clone(),
+        calibration_offset: config.calibration_offset,
+        noise_sweep: sweep_rows(&variants),
         variants,
         comparisons,
         per_run,
     }
+}
+
+/// The aggregates of the records `mine` of one variant at one scale.
+fn variant_report(noise_scale: f64, variant: Ablation, mine: &[&RunRecord], confidence: f64) -> VariantReport {
+    let ok: Vec<&RunRecord> = mine.iter().copied().filter(|r| r.metrics.is_some()).collect();
+    let metrics: Vec<&Metrics> = ok.iter().filter_map(|r| r.metrics.as_ref()).collect();
+    let series: Vec<&[(i64, f64)]> = ok.iter().map(|r| r.position_nees.as_slice()).collect();
+    VariantReport {
+        noise_scale,
+        variant,
+        ok_runs: ok.len(),
+        failed_runs: mine.len() - ok.len(),
+        metrics: MetricSummaries::of(&metrics),
+        nees_consistency: consistency(&series, confidence),
+    }
+}
+
+/// The full estimator against every other variant at `scale`.
+fn compare(variants: &[VariantReport], scale: f64) -> Vec<Comparison> {
+    let at_scale = || variants.iter().filter(move |v| v.noise_scale == scale);
+    let Some(full) = at_scale().find(|v| v.variant == Ablation::Full) else {
+        return Vec::new();
+    };
+    let ratio = |a: Option<Summary>, f: Option<Summary>| match (a, f) {
+        (Some(a), Some(f)) if f.mean > 0.0 => Some(a.mean / f.mean),
+        _ => None,
+    };
+    at_scale()
+        .filter(|v| v.variant != Ablation::Full)
+        .map(|v| Comparison {
+            noise_scale: scale,
+            variant: v.variant,
+            final_drift_ratio: ratio(v.metrics.final_drift_percent, full.metrics.final_drift_percent),
+            mae_norm_ratio: ratio(v.metrics.mae_norm_m, full.metrics.mae_norm_m),
+        })
+        .collect()
 }
 
 fn num(x: f64) -> String {
@@ -171,10 +203,45 @@ fn num(x: f64) -> String {
     }
 }
 
+/// A scale as the tables print it: `0.5`, `1`, `2.25`.
+pub fn scale_text(x: f64) -> String {
+    format!("{}", (x * 1e6).round() / 1e6)
+}
+
 impl MonteCarloReport {
-    /// The printed table: for one variant the mean, std, min, median and max of every metric;
-    /// for several, the variants side by side (mean ± std) with the full estimator's ratios.
+    /// Whether the simulated sensors' noise is scaled (`--noise-scale` other than 1).
+    pub fn is_swept(&self) -> bool {
+        self.noise_scales != [1.0]
+    }
+
+    /// A variant's name in the tables, with its noise scale when the noise is scaled.
+    pub fn label(&self, v: &VariantReport) -> String {
+        if self.is_swept() {
+            format!("{}, noise ×{}", variant_name(v.variant), scale_text(v.noise_scale))
+        } else {
+            variant_name(v.variant).to_string()
+        }
+    }
+
+    /// The printed table: what was run; for one scale and one variant the mean, std, min,
+    /// median and max of every metric, for several variants the variants side by side (mean ±
+    /// std) with the full estimator's ratios; with scaled noise the sweep table; the NEES
+    /// consistency test of every scale and variant.
     pub fn format_table(&self) -> String {
+        let mut s = self.format_header();
+        if let [_] = self.noise_scales.as_slice() {
+            self.format_metric_table(&mut s);
+        }
+        if self.is_swept() {
+            s.push_str(&format_sweep_table(&self.noise_sweep));
+        }
+        s.push('\n');
+        self.format_consistency(&mut s);
+        s
+    }
+
+    /// What was run, and how many runs of each variant failed.
+    fn format_header(&self) -> String {
         let mut s = String::new();
         let scenario = match self.scenario {
             Scenario::Mission => "mission",
@@ -182,10 +249,34 @@ impl MonteCarloReport {
         };
         let last = self.seed_start.wrapping_add(self.runs.saturating_sub(1) as u64);
         let _ = writeln!(s, "Monte Carlo: {} runs of the {scenario}, seeds {}..={last}", self.runs, self.seed_start);
+        let reference = match self.estimator_noise {
+            EstimatorNoise::Defaults => "its own noise settings, told the radar's Doppler limit",
+            EstimatorNoise::Matched => "told the simulator's noise: a consistency reference",
+        };
+        let _ = writeln!(s, "  estimator noise: {} ({reference})", self.estimator_noise);
+        if let Some(file) = &self.estimator_config {
+            let _ = writeln!(s, "  estimator settings: {file}");
+        }
+        if self.is_swept() {
+            let scales: Vec<String> = self.noise_scales.iter().map(|&x| scale_text(x)).collect();
+            let _ = writeln!(s, "  sensor noise: the simulator's times {}", scales.join(", "));
+        }
+        if let Some(o) = &self.calibration_offset {
+            let _ = writeln!(
+                s,
+                "  initial calibration: {} m and {} deg per axis off the truth",
+                o.translation_m, o.rotation_deg
+            );
+        }
         for v in &self.variants {
-            let _ = writeln!(s, "  {}: {} ok, {} failed", variant_name(v.variant), v.ok_runs, v.failed_runs);
+            let _ = writeln!(s, "  {}: {} ok, {} failed", self.label(v), v.ok_runs, v.failed_runs);
         }
         s.push('\n');
+        s
+    }
+
+    /// The metrics of the variants of a single scale.
+    fn format_metric_table(&self, s: &mut String) {
         if let [v] = self.variants.as_slice() {
             let _ =
                 writeln!(s, "{:<27}{:>11}{:>11}{:>11}{:>11}{:>11}", "metric", "mean", "std", "min", "median", "max");
@@ -247,7 +338,10 @@ impl MonteCarloReport {
                 s.push('\n');
             }
         }
-        s.push('\n');
+    }
+
+    /// The NEES consistency test of every scale and variant, one line each.
+    fn format_consistency(&self, s: &mut String) {
         for v in &self.variants {
             match &v.nees_consistency {
                 Some(c) => {
@@ -255,7 +349,7 @@ impl MonteCarloReport {
                         s,
                         "NEES consistency ({}): M = {} runs, {} common steps, average position NEES {:.3} \
                          (3 if consistent), {:.1} % of steps inside the {:.0} % bounds [{:.4}, {:.4}]",
-                        variant_name(v.variant),
+                        self.label(v),
                         c.runs,
                         c.steps,
                         c.mean,
@@ -266,21 +360,21 @@ impl MonteCarloReport {
                     );
                 }
                 None => {
-                    let _ = writeln!(s, "NEES consistency ({}): no common time steps", variant_name(v.variant));
+                    let _ = writeln!(s, "NEES consistency ({}): no common time steps", self.label(v));
                 }
             }
         }
-        s
     }
 
-    /// montecarlo_nees.csv: `variant,time_s,average_nees,lower,upper`, one line per variant
-    /// and common time step.
+    /// montecarlo_nees.csv: `variant,time_s,average_nees,lower,upper,noise_scale`, one line
+    /// per scale, variant and common time step.
     pub fn nees_csv(&self) -> String {
-        let mut s = String::from("variant,time_s,average_nees,lower,upper\n");
+        let mut s = String::from("variant,time_s,average_nees,lower,upper,noise_scale\n");
         for v in &self.variants {
             if let Some(c) = &v.nees_consistency {
+                let (name, scale) = (variant_name(v.variant), scale_text(v.noise_scale));
                 for (t, e) in &c.series {
-                    let _ = writeln!(s, "{},{t:.9},{e},{},{}", variant_name(v.variant), c.bounds[0], c.bounds[1]);
+                    let _ = writeln!(s, "{name},{t:.9},{e},{},{},{scale}", c.bounds[0], c.bounds[1]);
                 }
             }
         }

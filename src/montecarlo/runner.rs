@@ -1,15 +1,18 @@
-//! One seeded simulated run per seed and variant, the seeds run in parallel (rayon).
+//! One seeded simulated run per noise scale, seed and variant, the seeds run in parallel
+//! (rayon).
 
+use super::calibration_offset::CalibrationOffset;
 use crate::eval::{evaluate_with_covariances, from_estimates, nees, EvalOptions, Metrics};
 use crate::run::{run, Estimate, Start};
-use crate::sim::{matched_estimator_config, simulate, SimConfig};
+use crate::sim::{scale_sensor_noise, simulate, EstimatorNoise, SimConfig};
 use rio::{Ablation, RioConfig};
 use sensors::StampedPose;
 use serde::Serialize;
 use std::collections::HashMap;
 
-/// What to run: `runs` simulations of `sim` with seeds `seed_start..seed_start + runs`
-/// (the config's own seed is replaced), each estimated with every variant of `variants`.
+/// What to run: for every scale of `noise_scales`, `runs` simulations of `sim` with that
+/// sensor noise scale and seeds `seed_start..seed_start + runs` (the config's own seed is
+/// replaced), each estimated with every variant of `variants`.
 #[derive(Clone, Debug)]
 pub struct MonteCarloConfig {
     pub sim: SimConfig,
@@ -20,10 +23,15 @@ pub struct MonteCarloConfig {
     pub variants: Vec<Ablation>,
     /// Two-sided confidence of the NEES consistency test (0.95).
     pub confidence: f64,
-    /// Give the estimator the simulated sensors' noise (sim::matched_estimator_config);
-    /// otherwise `estimator` is used as it is, told only the radar's aliasing limit if it
-    /// has none.
-    pub match_sensor_noise: bool,
+    /// `estimator`'s own noise settings (the default), or the simulated sensors' noise
+    /// (a consistency reference); either way told the radar's aliasing limit.
+    pub estimator_noise: EstimatorNoise,
+    /// The simulated sensors' noise is `sim`'s times each of these (sim::scale_sensor_noise);
+    /// `[1.0]` runs `sim` as it is.
+    pub noise_scales: Vec<f64>,
+    /// Start the estimator's extrinsics this far off the truth, with the prior loosened to
+    /// match; `None` starts at the truth.
+    pub calibration_offset: Option<CalibrationOffset>,
 }
 
 impl Default for MonteCarloConfig {
@@ -35,14 +43,17 @@ impl Default for MonteCarloConfig {
             seed_start: 1,
             variants: vec![Ablation::Full],
             confidence: 0.95,
-            match_sensor_noise: true,
+            estimator_noise: EstimatorNoise::Defaults,
+            noise_scales: vec![1.0],
+            calibration_offset: None,
         }
     }
 }
 
-/// One run: a seed estimated with one variant.
+/// One run: a seed at one noise scale estimated with one variant.
 #[derive(Clone, Debug, Serialize)]
 pub struct RunRecord {
+    pub noise_scale: f64,
     pub seed: u64,
     pub variant: Ablation,
     /// The run's metrics against the simulated ground truth (`None` if it failed).
@@ -54,15 +65,17 @@ pub struct RunRecord {
     pub position_nees: Vec<(i64, f64)>,
 }
 
-/// Runs every seed and variant; `jobs` threads (default: rayon's, one per core), calling
-/// `progress()` after each (seed, variant) run. Records are ordered by seed, then variant.
+/// Runs every scale, seed and variant; `jobs` threads (default: rayon's, one per core),
+/// calling `progress()` after each run. Records are ordered by scale, then seed, then variant.
 pub fn run_all(config: &MonteCarloConfig, jobs: Option<usize>, progress: &(dyn Fn() + Sync)) -> Vec<RunRecord> {
     use rayon::prelude::*;
     let work = || -> Vec<RunRecord> {
-        (0..config.runs as u64)
-            .into_par_iter()
-            .flat_map_iter(|i| run_seed(config, config.seed_start.wrapping_add(i), progress))
-            .collect()
+        let items: Vec<(f64, u64)> = config
+            .noise_scales
+            .iter()
+            .flat_map(|&s| (0..config.runs as u64).map(move |i| (s, config.seed_start.wrapping_add(i))))
+            .collect();
+        items.into_par_iter().flat_map_iter(|(scale, seed)| run_seed(config, scale, seed, progress)).collect()
     };
     match jobs.map(|j| rayon::ThreadPoolBuilder::new().num_threads(j).build()) {
         Some(Ok(pool)) => pool.install(work),
@@ -71,38 +84,57 @@ pub fn run_all(config: &MonteCarloConfig, jobs: Option<usize>, progress: &(dyn F
     }
 }
 
-/// Simulates `seed` once and estimates it with every variant.
-pub fn run_seed(config: &MonteCarloConfig, seed: u64, progress: &(dyn Fn() + Sync)) -> Vec<RunRecord> {
-    let sim_config = SimConfig { seed, ..config.sim.clone() };
-    let failed = |variant, e: String| RunRecord { seed, variant, metrics: None, error: Some(e), position_nees: vec![] };
+/// Simulates `seed` once with the sensor noise times `noise_scale` and estimates it with
+/// every variant.
+pub fn run_seed(
+    config: &MonteCarloConfig,
+    noise_scale: f64,
+    seed: u64,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<RunRecord> {
+    let failed = |variant, e: String| RunRecord {
+        noise_scale,
+        seed,
+        variant,
+        metrics: None,
+        error: Some(e),
+        position_nees: vec![],
+    };
+    let fail_all = |e: String| -> Vec<RunRecord> {
+        config
+            .variants
+            .iter()
+            .map(|&v| {
+                progress();
+                failed(v, e.clone())
+            })
+            .collect()
+    };
+    let sim_config = match scale_sensor_noise(&SimConfig { seed, ..config.sim.clone() }, noise_scale) {
+        Ok(c) => c,
+        Err(e) => return fail_all(e.to_string()),
+    };
     let sim = match simulate(&sim_config) {
         Ok(s) => s,
-        Err(e) => {
-            return config
-                .variants
-                .iter()
-                .map(|&v| {
-                    progress();
-                    failed(v, format!("simulation: {e}"))
-                })
-                .collect()
-        }
+        Err(e) => return fail_all(format!("simulation: {e}")),
     };
     let records = sim.records();
     let truth = &sim.ground_truth;
+    let initial_extrinsics = match &config.calibration_offset {
+        Some(offset) => offset.apply(&sim.extrinsics),
+        None => sim.extrinsics,
+    };
     config
         .variants
         .iter()
         .map(|&variant| {
             // As `rio run` does for simulated data.
-            let mut estimator = config.estimator.clone().ablation(variant);
-            if config.match_sensor_noise {
-                estimator = matched_estimator_config(&sim_config, estimator);
-            } else if estimator.doppler_unwrap.unambiguous_velocity.is_none() {
-                estimator.doppler_unwrap.unambiguous_velocity = Some(sim_config.radar.max_unambiguous_velocity_m_s);
+            let mut estimator = config.estimator_noise.apply(&sim_config, config.estimator.clone().ablation(variant));
+            if let Some(offset) = &config.calibration_offset {
+                estimator = offset.loosen_prior(estimator);
             }
             let start = Start::Rest { reference: truth.first().copied() };
-            let result = run(&records, &estimator, &sim.extrinsics, start)
+            let result = run(&records, &estimator, &initial_extrinsics, start)
                 .map_err(|e| format!("estimator: {e}"))
                 .and_then(|out| {
                     let (poses, covariances) = from_estimates(&out.estimates);
@@ -118,7 +150,7 @@ pub fn run_seed(config: &MonteCarloConfig, seed: u64, progress: &(dyn Fn() + Syn
             progress();
             match result {
                 Ok((metrics, position_nees)) => {
-                    RunRecord { seed, variant, metrics: Some(metrics), error: None, position_nees }
+                    RunRecord { noise_scale, seed, variant, metrics: Some(metrics), error: None, position_nees }
                 }
                 Err(e) => failed(variant, e),
             }

@@ -12,15 +12,21 @@ pub struct Series {
     pub name: String,
     pub color: RGBColor,
     pub dashed: bool,
+    /// A dot at every point: for curves of a few measured points (a sweep), not time series.
+    pub markers: bool,
     pub points: Vec<(f64, f64)>,
 }
 
 impl Series {
     pub fn solid(name: impl Into<String>, color: RGBColor, points: Vec<(f64, f64)>) -> Self {
-        Series { name: name.into(), color, dashed: false, points }
+        Series { name: name.into(), color, dashed: false, markers: false, points }
     }
     pub fn dashed(name: impl Into<String>, color: RGBColor, points: Vec<(f64, f64)>) -> Self {
-        Series { name: name.into(), color, dashed: true, points }
+        Series { name: name.into(), color, dashed: true, markers: false, points }
+    }
+    /// The same curve with a dot at every point.
+    pub fn with_markers(self) -> Self {
+        Series { markers: true, ..self }
     }
 }
 
@@ -44,6 +50,8 @@ pub struct Panel {
     pub y_range: Option<(f64, f64)>,
     /// Same scale on both axes (top views).
     pub equal_aspect: bool,
+    /// The legend in the upper left corner (curves that rise to the right), else upper right.
+    pub legend_upper_left: bool,
 }
 
 pub const TRUTH: RGBColor = RGBColor(40, 40, 40);
@@ -236,9 +244,9 @@ where
             let style = color.stroke_width(2);
             let pts: Vec<(f64, f64)> = finite2(&s.points).collect();
             let drawn = if s.dashed {
-                chart.draw_series(DashedLineSeries::new(pts, 7, 4, style))?
+                chart.draw_series(DashedLineSeries::new(pts.clone(), 7, 4, style))?
             } else {
-                chart.draw_series(LineSeries::new(pts, style))?
+                chart.draw_series(LineSeries::new(pts.clone(), style))?
             };
             let dashed = s.dashed;
             drawn.label(s.name.as_str()).legend(move |(x, y)| {
@@ -248,12 +256,19 @@ where
                     PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2))
                 }
             });
+            if s.markers {
+                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?;
+            }
         }
         let labelled = !panel.series.is_empty() || !panel.bands.is_empty() || !panel.hlines.is_empty();
         if labelled {
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
+                .position(if panel.legend_upper_left {
+                    SeriesLabelPosition::UpperLeft
+                } else {
+                    SeriesLabelPosition::UpperRight
+                })
                 .background_style(WHITE.mix(0.85))
                 .border_style(RGBColor(180, 180, 180))
                 .label_font((FAMILY, 13))

@@ -11,6 +11,7 @@ mod errors;
 mod font;
 mod html;
 mod montecarlo;
+mod noise_scale;
 mod raster;
 mod scans;
 mod trajectory;
@@ -20,6 +21,7 @@ pub use chart::{Band, Chart, Panel, Series};
 pub use errors::{nees_plot, position_error_plot};
 pub use html::report_html;
 pub use montecarlo::{montecarlo_nees_plot, MONTECARLO_NEES_FILE};
+pub use noise_scale::{noise_scale_plot, MONTECARLO_NOISE_SCALE_FILE};
 pub use scans::scans_plot;
 pub use trajectory::{position_plot, top_view_plot};
 

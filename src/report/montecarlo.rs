@@ -1,25 +1,23 @@
 //! The Monte Carlo consistency plot: the average position NEES over the runs against time,
-//! per variant, with the two-sided bounds of the test (docs/montecarlo.md).
+//! per variant (and noise scale), with the two-sided bounds of the test (docs/montecarlo.md).
 
 use super::chart::{Chart, Panel, Series, C_4, C_5, C_X, C_Y, C_Z};
 use super::{decimate, Plot, MAX_POINTS};
-use crate::montecarlo::aggregate::variant_name;
 use crate::montecarlo::MonteCarloReport;
 
 /// The file `rio montecarlo` writes it to (and `.png` beside it).
 pub const MONTECARLO_NEES_FILE: &str = "montecarlo_nees.svg";
 
-/// The average NEES of every variant with a consistency test, and the bounds of the first
-/// (all variants share M when no run failed).
+/// The average NEES of every variant (at every noise scale) with a consistency test, and the
+/// bounds of the first (all share M when no run failed).
 pub fn montecarlo_nees_plot(report: &MonteCarloReport) -> Plot {
     let colors = [C_Z, C_X, C_Y, C_4, C_5];
-    let tested: Vec<_> =
-        report.variants.iter().filter_map(|v| Some((v.variant, v.nees_consistency.as_ref()?))).collect();
+    let tested: Vec<_> = report.variants.iter().filter_map(|v| Some((v, v.nees_consistency.as_ref()?))).collect();
     let series = tested
         .iter()
         .zip(colors.iter().cycle())
-        .map(|((variant, c), color)| {
-            let name = format!("{} ({:.0} % inside, mean {:.2})", variant_name(*variant), 100.0 * c.in_bounds, c.mean);
+        .map(|((v, c), color)| {
+            let name = format!("{} ({:.0} % inside, mean {:.2})", report.label(v), 100.0 * c.in_bounds, c.mean);
             Series::solid(name, *color, decimate(&c.series, MAX_POINTS))
         })
         .collect::<Vec<_>>();
