@@ -88,3 +88,34 @@ fn run_starts_from_ground_truth_with_a_given_calibration() {
     check_output_folder(&dir.join("o"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn simulated_data_runs_on_the_defaults_unless_matched_noise_is_asked_for() {
+    let dir = temp_dir("noise");
+    std::fs::write(dir.join("short.toml"), SHORT_FLIGHT).unwrap();
+    assert_success(&rio(&["simulate", "--out", "sim", "--config", "short.toml"], &dir));
+    let defaults = rio(&["run", "sim", "--out", "d"], &dir);
+    let matched = rio(&["run", "sim", "--out", "m", "--matched-noise"], &dir);
+    assert_success(&defaults);
+    assert_success(&matched);
+    let line = |o: &Output| {
+        let text = String::from_utf8_lossy(&o.stdout).to_string();
+        text.lines().find(|l| l.starts_with("estimator noise: ")).unwrap_or_else(|| panic!("{text}")).to_string()
+    };
+    assert!(line(&defaults).starts_with("estimator noise: defaults (RioConfig::default()"), "{}", line(&defaults));
+    assert!(line(&matched).starts_with("estimator noise: matched to the simulator"), "{}", line(&matched));
+    let summary = std::fs::read_to_string(dir.join("d").join("summary.txt")).unwrap();
+    assert!(summary.contains("estimator noise: defaults"), "{summary}");
+    let nees = |out: &str| {
+        let text = std::fs::read_to_string(dir.join(out).join("metrics.json")).unwrap();
+        serde_json::from_str::<serde_json::Value>(&text).unwrap()["nees_position_mean"].as_f64().unwrap()
+    };
+    assert_ne!(nees("d"), nees("m"), "--matched-noise changed nothing");
+
+    // A recording that is not known to be simulated has no noise to match.
+    std::fs::remove_file(dir.join("sim").join("sim_config.toml")).unwrap();
+    let o = rio(&["run", "sim", "--out", "x", "--matched-noise"], &dir);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("sim_config.toml"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -25,6 +25,7 @@ fn a_short_mission_prints_the_table_and_writes_the_report() {
     let text = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(0), "{text}\n{}", String::from_utf8_lossy(&o.stderr));
     assert!(text.contains("dist [m]") && text.contains("completed (seed 7)"), "{text}");
+    assert!(text.contains("(estimator noise: defaults)"), "{text}");
     let out = dir.join("out");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("fly.json")).unwrap()).unwrap();
@@ -35,6 +36,7 @@ fn a_short_mission_prints_the_table_and_writes_the_report() {
     assert!(m["mae_norm_m"].as_f64().unwrap() < 0.3, "{m}");
     assert!(m["scans_dropped_random"].as_u64().unwrap() > 0, "{m}");
     assert!(json["command"].as_str().unwrap().starts_with("rio fly --missions 1 --seed 7"));
+    assert_eq!(json["estimator_noise"], "defaults");
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert_eq!(html.matches("<svg").count(), 3, "three figures inline");
     for f in ["mission1_top_view.svg", "mission1_position.png", "mission1_errors.svg", "summary.txt"] {

@@ -21,7 +21,9 @@ Exit codes: 0 success, 2 bad input or usage, 1 internal failure. See docs/cli.md
 ///
 /// With no subcommand: simulate the built-in mission (a drone flying a closed loop twice in
 /// a room, TI AWR1843-like radar at 15 Hz, 200 Hz IMU), run the estimator on it, print the
-/// summary and write the output folder (default rio-output/).
+/// summary and write the output folder (default rio-output/). The estimator runs on its
+/// defaults, told only the radar's Doppler aliasing limit, as a user who does not know
+/// their sensors' noise would run it (`rio run --matched-noise`: told the simulator's noise).
 #[derive(Debug, Parser)]
 #[command(name = "rio", version, after_help = EXAMPLES, args_conflicts_with_subcommands = true)]
 pub struct Cli {
@@ -172,11 +174,17 @@ pub struct RunArgs {
     pub input: Option<PathBuf>,
 
     /// Estimator settings, a TOML file of rio::RioConfig (every key optional; unknown keys are
-    /// errors). Default: the built-in settings (docs/rio.md); on simulated data (the built-in
-    /// flight, or a dataset with the sim_config.toml of `rio simulate`) with the simulated
-    /// sensors' noise.
+    /// errors). Default: the built-in settings (docs/rio.md). On simulated data (the built-in
+    /// flight, or a dataset with the sim_config.toml of `rio simulate`) the estimator is also
+    /// told the radar's Doppler aliasing limit, unless the file sets one.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+
+    /// On simulated data (as above), give the estimator the simulated sensors' noise levels
+    /// in place of its own: the consistency reference, not what a user gets. An error for a
+    /// recording without sim_config.toml.
+    #[arg(long)]
+    pub matched_noise: bool,
 
     /// Output folder (created if missing; files in it are overwritten).
     #[arg(long, value_name = "DIR", default_value = DEFAULT_OUT)]
@@ -429,6 +437,7 @@ impl RunArgs {
         RunArgs {
             input: None,
             config: None,
+            matched_noise: false,
             out,
             calibration: None,
             ablation: AblationArg::Full,

@@ -8,7 +8,7 @@ use clap::Args;
 use rio_cli::fly::metrics::format_table;
 use rio_cli::fly::report::{report_html, write_file, write_mission};
 use rio_cli::fly::{fly, mission_metrics, FaultConfig, FlyConfig};
-use rio_cli::sim::SimConfig;
+use rio_cli::sim::{EstimatorNoise, SimConfig};
 use std::path::PathBuf;
 
 pub const FLY_EXAMPLES: &str = "\
@@ -17,6 +17,10 @@ Examples:
   rio fly --missions 5 --seed 10 --out flights
   rio fly --drop-rate 0.3 --burst-rate 0.1
   rio fly --no-faults                      every scan on time, IMU on its grid
+  rio fly --matched-noise                  the estimator told the simulated sensors' noise
+
+The estimator runs on its defaults (RioConfig::default()), told only the simulated radar's
+Doppler aliasing limit, as a user who does not know their sensors' noise would run it.
 
 Exit codes: 0 every mission completed, 1 a mission crashed or did not land, 2 bad options.";
 
@@ -66,6 +70,10 @@ pub struct FlyArgs {
     /// as `rio simulate --config`.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// Give the estimator the simulated sensors' noise levels in place of its defaults: the
+    /// consistency reference, not what a user gets.
+    #[arg(long)]
+    pub matched_noise: bool,
 }
 
 impl FlyArgs {
@@ -105,6 +113,9 @@ fn command_line(a: &FlyArgs) -> String {
     if let Some(c) = &a.config {
         s.push_str(&format!(" --config {}", c.display()));
     }
+    if a.matched_noise {
+        s.push_str(" --matched-noise");
+    }
     s
 }
 
@@ -115,7 +126,8 @@ pub fn fly_command(args: &FlyArgs) -> CliResult<()> {
         }
         None => SimConfig::default(),
     };
-    let mut base = FlyConfig { sim, faults: args.fault_config()?, ..FlyConfig::default() };
+    let estimator_noise = EstimatorNoise::matched_if(args.matched_noise);
+    let mut base = FlyConfig { sim, faults: args.fault_config()?, estimator_noise, ..FlyConfig::default() };
     if let Some(b) = args.scan_budget_ms {
         if !(b.is_finite() && b >= 0.0) {
             return Err(CliError::input(format!("--scan-budget-ms {b}: must be finite and >= 0")));
@@ -146,14 +158,15 @@ pub fn fly_command(args: &FlyArgs) -> CliResult<()> {
 
     let table = format_table(&rows);
     let command = command_line(args);
-    let json = serde_json::json!({ "command": command, "missions": rows });
+    let json = serde_json::json!({ "command": command, "estimator_noise": estimator_noise, "missions": rows });
     let json = serde_json::to_string_pretty(&json).map_err(|e| CliError::internal(format!("{JSON_FILE}: {e}")))?;
     write_file(&args.out.join(JSON_FILE), &format!("{json}\n")).map_err(io)?;
-    write_file(&args.out.join(SUMMARY_FILE), &format!("{command}\n\n{table}")).map_err(io)?;
+    let noise = format!("estimator noise: {estimator_noise}");
+    write_file(&args.out.join(SUMMARY_FILE), &format!("{command}\n{noise}\n\n{table}")).map_err(io)?;
     write_file(&args.out.join(REPORT_FILE), &report_html(&rows, &figures, &command)).map_err(io)?;
     let wall: f64 = rows.iter().map(|r| r.wall_s).sum();
     super::print_stdout(&format!(
-        "rio fly: {} missions, the estimator as the only observer\n\n{table}\n{:.1} s of flight in {wall:.1} s\noutput: {}\n",
+        "rio fly: {} missions, the estimator as the only observer ({noise})\n\n{table}\n{:.1} s of flight in {wall:.1} s\noutput: {}\n",
         rows.len(),
         rows.iter().map(|r| r.duration_s).sum::<f64>(),
         args.out.display()

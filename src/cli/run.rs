@@ -10,7 +10,7 @@ use super::summary::{summary, SummaryInput};
 use rio::RioConfig;
 use rio_cli::mavlink::{Bridge, BridgeConfig, GyroCursor, UdpSink};
 use rio_cli::run::{run_with_hooks, Start};
-use rio_cli::sim::{matched_estimator_config, simulate, SimConfig};
+use rio_cli::sim::{simulate, EstimatorNoise, SimConfig};
 use sensors::io::{open_recording, read_calibration, RosReadOptions};
 use sensors::{Extrinsics, Record, StampedPose};
 use std::path::{Path, PathBuf};
@@ -18,7 +18,8 @@ use std::time::Instant;
 
 /// The calibration file looked for in a dataset directory or beside a .bag/.mcap file.
 const RECORDING_CALIBRATION: &str = "calibration.toml";
-/// Written by `rio simulate`; gives the simulated radar's Doppler aliasing limit.
+/// Written by `rio simulate`; gives the simulated radar's Doppler aliasing limit (and the
+/// sensors' noise, for `--matched-noise`).
 const SIM_CONFIG: &str = "sim_config.toml";
 const DATASET_GROUND_TRUTH: &str = "groundtruth.tum";
 
@@ -48,18 +49,20 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
         None => simulated(args)?,
         Some(path) => recording(path, args)?,
     };
-    if let Some(sim) = &input.sim {
-        if args.config.is_none() {
-            // The built-in flight's sensors are known exactly: the estimator is told their
-            // noise (src/sim/matched.rs), as a consistency test needs.
-            config = matched_estimator_config(sim, config);
-        } else if config.doppler_unwrap.unambiguous_velocity.is_none() {
-            // The simulated radar aliases Dopplers like a configured AWR1843; unless the
-            // configuration says otherwise, the estimator is told its limit.
-            config.doppler_unwrap.unambiguous_velocity = Some(sim.radar.max_unambiguous_velocity_m_s);
-        }
-    }
     let where_ = args.input.as_ref().map_or_else(|| "the simulated flight".to_string(), |p| p.display().to_string());
+    let noise = EstimatorNoise::matched_if(args.matched_noise);
+    match &input.sim {
+        // As a user runs it: the estimator's own noise settings, told the radar's aliasing
+        // limit; the simulator's noise only on request (src/sim/estimator_noise.rs).
+        Some(sim) => config = noise.apply(sim, config),
+        None if args.matched_noise => {
+            return Err(CliError::input(format!(
+                "{where_}: --matched-noise needs the simulator's settings, and the recording has no {SIM_CONFIG}"
+            )))
+        }
+        None => {}
+    }
+    let estimator_noise = estimator_noise_line(input.sim.as_ref().map(|_| noise), args.config.as_deref());
     let imu_samples = input.records.iter().filter(|r| matches!(r, Record::Imu(_))).count();
     let scans = input.records.iter().filter(|r| matches!(r, Record::Radar(_))).count();
     if imu_samples == 0 {
@@ -119,6 +122,7 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
         initial_extrinsics: input.initial_extrinsics,
         prepare: input.prepare,
         read_warnings: input.read_warnings,
+        estimator_noise,
         out: &out,
     });
     let ground_truth = match input.truth_file {
@@ -136,6 +140,18 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
     let mavlink = bridge.map(|b| mavlink_line(&b, &args.mavlink)).unwrap_or_default();
     super::print_stdout(&format!("{text}\n{mavlink}output: {}\n", args.out.display()));
     Ok(())
+}
+
+/// What the summary says about the estimator's noise model.
+fn estimator_noise_line(simulated: Option<EstimatorNoise>, config: Option<&Path>) -> String {
+    let settings = config.map_or_else(|| "RioConfig::default()".to_string(), |p| p.display().to_string());
+    match simulated {
+        Some(EstimatorNoise::Defaults) => format!("defaults ({settings}, told the radar's Doppler limit)"),
+        Some(EstimatorNoise::Matched) => {
+            format!("matched to the simulator ({settings} with the simulated sensors' noise: a consistency reference)")
+        }
+        None => settings,
+    }
 }
 
 fn open_bridge(endpoint: &rio_cli::mavlink::Endpoint, args: &MavlinkArgs) -> CliResult<Bridge<UdpSink>> {

@@ -21,6 +21,8 @@ pub struct SummaryInput<'a> {
     pub prepare: (&'static str, f64),
     /// Warnings of the reader (Debug form), if any.
     pub read_warnings: Vec<String>,
+    /// The estimator's noise model, e.g. "defaults (RioConfig::default(), ...)".
+    pub estimator_noise: String,
     pub out: &'a RunOutput,
 }
 
@@ -50,6 +52,7 @@ fn write_summary(t: &mut String, s: &SummaryInput) -> std::fmt::Result {
         s.scans,
         s.imu_samples
     )?;
+    writeln!(t, "estimator noise: {}", s.estimator_noise)?;
     writeln!(t)?;
     writeln!(t, "  accuracy")?;
     let errors = position_errors(&out.estimates, s.truth);

@@ -12,7 +12,7 @@ use super::mission::{LandingConfig, Mission, Phase};
 use super::observer::{Observer, StateEstimate};
 use super::quadrotor::{MotorCommand, Quadrotor, QuadrotorParams};
 use crate::sim::rng::{item_seed, stream_seed, SimRng, Stream};
-use crate::sim::{matched_estimator_config, RadarModel, SimConfig, World};
+use crate::sim::{EstimatorNoise, RadarModel, SimConfig, World};
 use eskf::Time;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rio::RioConfig;
@@ -33,9 +33,10 @@ pub struct FlyConfig {
     pub landing: LandingConfig,
     pub faults: FaultConfig,
     pub estimator: RioConfig,
-    /// Give the estimator the simulated sensors' noise (sim::matched_estimator_config), as
-    /// `rio run` does for simulated data; otherwise `estimator` is used as it is.
-    pub match_sensor_noise: bool,
+    /// `estimator`'s own noise settings (the default), or the simulated sensors' noise (a
+    /// consistency reference); either way told the radar's aliasing limit, as `rio run` does
+    /// for simulated data.
+    pub estimator_noise: EstimatorNoise,
     /// How late a scan may reach the estimator and still be fused at its time, s.
     pub max_scan_delay_s: f64,
     pub physics_rate_hz: f64,
@@ -55,7 +56,7 @@ impl Default for FlyConfig {
             landing: LandingConfig::default(),
             faults: FaultConfig::default(),
             estimator: RioConfig::default(),
-            match_sensor_noise: true,
+            estimator_noise: EstimatorNoise::Defaults,
             max_scan_delay_s: 0.1,
             physics_rate_hz: 1000.0,
             init_after_s: 2.0,
@@ -216,13 +217,7 @@ pub fn fly(cfg: &FlyConfig, progress: &mut dyn FnMut(f64)) -> Result<FlightResul
         }
     };
     let mut faults = FaultInjector::new(cfg.faults.clone(), stream_seed(seed ^ FAULT_STREAM_SALT, Stream::Radar));
-    let mut estimator_cfg = cfg.estimator.clone();
-    if cfg.match_sensor_noise {
-        estimator_cfg = matched_estimator_config(&cfg.sim, estimator_cfg);
-    } else if estimator_cfg.doppler_unwrap.unambiguous_velocity.is_none() {
-        // As `rio run` does for simulated data: the estimator knows the radar's aliasing limit.
-        estimator_cfg.doppler_unwrap.unambiguous_velocity = Some(radar_cfg.max_unambiguous_velocity_m_s);
-    }
+    let estimator_cfg = cfg.estimator_noise.apply(&cfg.sim, cfg.estimator.clone());
 
     let start_wp = mission.waypoints[0];
     // The take-off pad is the ground, at the mission's start.
