@@ -6,7 +6,7 @@
 
 use rio::RioConfig;
 use rio_cli::run::{position_errors, run, Start};
-use rio_cli::sim::{matched_estimator_config, simulate, SimConfig};
+use rio_cli::sim::{simulate, EstimatorNoise, SimConfig};
 use sensors::Record;
 
 /// The largest position error after the event, m, and the scans' warnings.
@@ -23,7 +23,7 @@ fn after_a_phantom_step(reset_after: usize) -> (f64, Vec<String>) {
         })
         .expect("an IMU sample after 20 s");
     sample.accel.x += 100.0;
-    let mut config = matched_estimator_config(&sim.config, RioConfig::default());
+    let mut config = EstimatorNoise::Defaults.apply(&sim.config, RioConfig::default());
     config.gating.doppler_reset_after = reset_after;
     let out = run(&records, &config, &sim.extrinsics, Start::Rest { reference: sim.ground_truth.first().copied() })
         .expect("the run succeeds");
@@ -39,6 +39,8 @@ fn after_a_phantom_step(reset_after: usize) -> (f64, Vec<String>) {
 fn a_velocity_the_imu_model_missed_is_recovered_after_rejected_doppler_scans() {
     let (with_reset, warnings) = after_a_phantom_step(5);
     let (without, _) = after_a_phantom_step(0);
+    // On the defaults, as a user runs it: 0.20 m with the reset, 0.85 m without (at 2973302;
+    // told the simulator's noise the filter is surer of its velocity: 0.18 m and 8.5 m).
     println!("largest error after the step: {with_reset:.3} m with the reset, {without:.3} m without");
     assert!(warnings.iter().any(|w| w.contains("velocity covariance widened")), "{warnings:?}");
     assert!(with_reset < 0.5, "with the reset: {with_reset} m");
