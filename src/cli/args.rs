@@ -113,7 +113,7 @@ pub struct MontecarloArgs {
     /// white-noise densities and bias random walks and the radar's range, azimuth,
     /// elevation and Doppler sigmas times the scale (the estimator keeps its settings);
     /// adds the per-scale table and montecarlo_noise_scale.svg/.png. Default: 1.
-    #[arg(long, value_name = "S1,S2,...", value_delimiter = ',', num_args = 1.., value_parser = parse_noise_scale)]
+    #[arg(long, value_name = "S1,S2,...", value_delimiter = ',', value_parser = parse_noise_scale)]
     pub noise_scale: Vec<f64>,
     /// Start every run's extrinsics M metres and DEG degrees per axis off the truth (as
     /// tests/calibration_convergence.rs: translation minus (M, M, M), rotation by Euler
