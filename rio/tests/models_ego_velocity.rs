@@ -221,3 +221,87 @@ fn too_few_or_degenerate_points_are_errors() {
         points(&[Vector3::new(2.0, 0.0, 0.0), Vector3::new(2.0, 1.0, 0.0), Vector3::new(2.0, 0.0, 1.0)], &[0.0; 3]);
     assert!(EgoVelocity::from_points(f.state(), &imu, ext, Vector3::zeros(), &fine, 0.0, &awr_noise()).is_err());
 }
+
+/// A scan as [`noisy_scan`] with every noise `scale` times the AWR1843 defaults and
+/// `ghosts` clutter points (Dopplers uniform in ±2 m/s).
+fn scaled_scan(rng: &mut GaussianRng, v_r: &Vector3<f64>, n: usize, ghosts: usize, scale: f64) -> Vec<RadarPoint> {
+    (0..n + ghosts)
+        .map(|k| {
+            let (range, az, el) = (
+                0.5 + 7.5 * rng.uniform(),
+                (rng.uniform() - 0.5) * 120f64.to_radians(),
+                (rng.uniform() - 0.5) * 30f64.to_radians(),
+            );
+            let static_doppler = -spherical(1.0, az, el).dot(v_r) + scale * 0.04 * rng.normal();
+            let doppler = if k < n { static_doppler } else { 4.0 * rng.uniform() - 2.0 };
+            let measured = spherical(
+                range + scale * 0.04 * rng.normal(),
+                az + scale * 1.5f64.to_radians() * rng.normal(),
+                el + scale * 3.0f64.to_radians() * rng.normal(),
+            );
+            RadarPoint { position: measured, doppler, intensity: None }
+        })
+        .collect()
+}
+
+/// The Doppler stage's noise learning over simulated scans (RANSAC, the static points at
+/// the scan's noise level, the compensated fit, the learnt level), for a radar `scale`
+/// times as noisy as configured: the learnt Doppler σ and angular ratio.
+fn learnt_noise(scale: f64, seed: u64) -> (f64, f64) {
+    use rio::doppler::noise_level::{DopplerNoiseLevel, ScanResiduals};
+    use rio::doppler::ransac::{estimate_ego_velocity, RansacConfig};
+    use rio::doppler::static_points::{clipped_variance, select_static};
+    use rio::models::{direction_covariance, EgoVelocityNoise};
+    let configured = awr_noise();
+    let mut level = DopplerNoiseLevel::new(0.04, 1.5f64.to_radians() * 3.0f64.to_radians());
+    let mut rng = GaussianRng::new(seed);
+    let band = eskf::chi2::quantile(0.99, 1).sqrt();
+    for k in 0..445u64 {
+        // 3 s at rest first, as every start has: the rest fixes the Doppler noise alone.
+        let speed = if k < 45 { 0.0 } else { 0.3 + 1.2 * rng.uniform() };
+        let v_w = Vector3::new(rng.normal(), rng.normal(), 0.5 * rng.normal()).normalize() * speed;
+        let (f, imu, ext) = level_filter(v_w);
+        let v_r = radar_velocity_of(&v_w);
+        let scan = scaled_scan(&mut rng, &v_r, 40, 6, scale);
+        let Ok(seed) = estimate_ego_velocity(&scan, &RansacConfig::default(), k) else { continue };
+        let kappa = level.direction_scale().max(1.0);
+        let working = configured.with_angles_scaled(kappa.sqrt());
+        let sigma_d = level.doppler_variance().sqrt().max(0.04);
+        let spread = |p: &RadarPoint, v: &Vector3<f64>| {
+            let c =
+                direction_covariance(&p.position, &configured).map_or(f64::NAN, |s| (v.transpose() * s * v)[(0, 0)]);
+            (sigma_d * sigma_d + c).sqrt()
+        };
+        let Some(sel) = select_static(&scan, &seed.inliers, &spread, band, 6) else { continue };
+        let statics: Vec<RadarPoint> = sel.indices.iter().map(|&i| scan[i]).collect();
+        let noise = EgoVelocityNoise {
+            doppler_sigma: sigma_d,
+            point_noise: &working,
+            direction_scale: level.direction_scale() / kappa,
+            kept_variance: clipped_variance(band),
+        };
+        let Ok(model) = EgoVelocity::from_points_with(f.state(), &imu, ext, Vector3::zeros(), &statics, &noise) else {
+            continue;
+        };
+        let v = model.compensated().unwrap();
+        if let Some(r) = ScanResiduals::of(&statics, &v, &configured, clipped_variance(band)) {
+            level.observe(&r);
+        }
+    }
+    (level.doppler_variance().sqrt(), level.direction_scale().sqrt())
+}
+
+#[test]
+fn the_learnt_noise_level_follows_the_radar() {
+    // 45 scans at rest, then 400 at 0.3-1.5 m/s, of 40 static points and 6 clutter points. Measured: Doppler
+    // σ within 3 % and the angular ratio within 5 % of the truth at every scale.
+    for scale in [0.5, 1.0, 2.0] {
+        let (sigma, ratio) = learnt_noise(scale, 9);
+        eprintln!(
+            "radar noise x{scale}: learnt Doppler sigma {sigma:.4} m/s (truth {:.3}), angles x{ratio:.3}",
+            0.04 * scale
+        );
+        assert!((sigma / (0.04 * scale) - 1.0).abs() < 0.1, "x{scale}: Doppler sigma {sigma}");
+        assert!((ratio / scale - 1.0).abs() < 0.1, "x{scale}: angular ratio {ratio}");
+    }
+}

@@ -20,18 +20,26 @@
 //! selected at the scan's own noise level (doppler::static_points) with the variance the
 //! clipping removes put back, so a low estimate cannot narrow its own selection.
 
-use nalgebra::{Matrix2, Vector2};
+use crate::models::{direction_covariance, PointNoise};
+use nalgebra::{Matrix2, Vector2, Vector3};
+use sensors::RadarPoint;
 
-/// Forgetting per scan: a memory of about 300 scans (20 s at 15 Hz). The noise is a
-/// property of the sensor; the memory only lets a wrong start be forgotten.
-const FORGETTING: f64 = 1.0 - 1.0 / 300.0;
+/// Forgetting per scan: a memory of about 1000 scans (about a minute at 15 Hz). The
+/// noise is a property of the sensor; the memory only lets a wrong start be forgotten,
+/// and a slow flight needs many scans to tell direction noise from Doppler noise.
+const FORGETTING: f64 = 1.0 - 1.0 / 1000.0;
 
 /// Weight of the prior (the configured noise), in static points: a few scans' worth, so
 /// that data outweighs it within a second of rest (for `a`) or of motion (for `κ`).
 const PRIOR_POINTS: f64 = 30.0;
 
-/// Speed at which the prior on `κ` is weighted, m/s: a typical speed of a small drone.
-const PRIOR_SPEED: f64 = 1.0;
+/// Speed at which the prior on `κ` is weighted, m/s. A scan's information on `κ` grows
+/// with the fourth power of the speed, so this sets how much motion outweighs the prior.
+/// Weighted at 1 m/s it outweighed a whole slow flight (the simulated mission, 0.4 m/s on
+/// average, learnt 1.4² for a true 2²); at 0.2 m/s early scans pushed the level to its
+/// cap and the wider selection let clutter keep it there; at 0.5 m/s the mission learns
+/// 1.8² (docs/rio-models.md, "Radar noise from the data").
+const PRIOR_SPEED: f64 = 0.5;
 
 /// Largest accepted `κ`: angular noise three times the configured one. Beyond it the
 /// residuals are not direction noise (timing, vibration, moving targets) and the
@@ -62,6 +70,32 @@ pub struct ScanResiduals {
     pub sum_squares: f64,
     /// `Σ c`, (m/s)²: the direction terms at the configured angular noise.
     pub sum_direction_terms: f64,
+}
+
+impl ScanResiduals {
+    /// The sums of the static `points` about the radar velocity `velocity` (radar frame;
+    /// the scan's compensated fit), with the direction terms at the `configured` detection
+    /// noise: `Σ r²` corrected by `n/(n − 3)` for the fit and by `kept_variance` for the
+    /// selection's clip. Points without a direction are skipped; None below 4 points.
+    pub fn of(
+        points: &[RadarPoint],
+        velocity: &Vector3<f64>,
+        configured: &PointNoise,
+        kept_variance: f64,
+    ) -> Option<Self> {
+        let (mut n, mut sum_squares, mut sum_direction_terms) = (0usize, 0.0, 0.0);
+        for p in points {
+            let Ok(sigma_u) = direction_covariance(&p.position, configured) else { continue };
+            sum_squares += (p.doppler + p.position.normalize().dot(velocity)).powi(2);
+            sum_direction_terms += (velocity.transpose() * sigma_u * velocity)[(0, 0)];
+            n += 1;
+        }
+        (n > 3).then(|| ScanResiduals {
+            n,
+            sum_squares: sum_squares * n as f64 / ((n - 3) as f64 * kept_variance),
+            sum_direction_terms,
+        })
+    }
 }
 
 impl DopplerNoiseLevel {

@@ -69,9 +69,13 @@ impl RioEstimator {
         report.ransac_inliers = seed.len();
         let noise = self.working_noise(cfg);
         let band = eskf::chi2::quantile_cached(cfg.gating.doppler, 1).sqrt();
+        // The selection's shape is the configured one: the scan's own scale sets its width.
+        // (Shaped by the learnt level, a high estimate widens the band, the band admits
+        // clutter, and the clutter raises the estimate: it ran to its cap.)
+        let configured = cfg.radar.point_noise();
         let spread = |p: &RadarPoint, v: &Vector3<f64>| {
-            let c = direction_covariance(&p.position, &noise.point_noise)
-                .map_or(f64::NAN, |s| (v.transpose() * s * v)[(0, 0)]);
+            let c =
+                direction_covariance(&p.position, &configured).map_or(f64::NAN, |s| (v.transpose() * s * v)[(0, 0)]);
             (noise.doppler_sigma.powi(2) + c).sqrt()
         };
         let selection = select_static(&points, &seed, &spread, band, cfg.ransac.min_inliers);
@@ -146,13 +150,13 @@ impl RioEstimator {
         };
         model.probability = cfg.gating.doppler;
         model.time_offset = self.time_shift()?;
+        // Every static scene teaches the noise level, whether or not the filter agrees with
+        // it: its residuals are about its own fit, and learning only from accepted scans
+        // would keep the scans whose attenuation the current level under-models out.
+        self.learn_noise(inliers, &model, kept_variance, cfg);
         let update = self.filter.update(&model)?;
         report.doppler_nis = update.groups.first().map_or(0.0, |g| g.statistic);
         let mut whole = counts(&update);
-        if whole.accepted > 0 {
-            // Only a scan the filter agrees with teaches the noise level.
-            self.learn_noise(inliers, &model, kept_variance, cfg);
-        }
         // Only a scan most of whose points agree on one velocity counts against the filter:
         // a scan of clutter is rejected on its own merits.
         let credible = inliers.len() >= 6 && 2 * inliers.len() >= candidates;
@@ -205,21 +209,11 @@ impl RioEstimator {
     }
 
     /// Adds the scan's residuals about its compensated velocity to the noise level
-    /// (doppler::noise_level): `Σ r²` over `n − 3` degrees of freedom and the clipped
-    /// variance, `Σ c` at the configured angular noise.
+    /// (doppler::noise_level), the direction terms at the configured angular noise.
     fn learn_noise(&mut self, inliers: &[RadarPoint], model: &EgoVelocity, kept_variance: f64, cfg: &RioConfig) {
         let v = model.compensated().unwrap_or(model.measured);
-        let configured = cfg.radar.point_noise();
-        let (mut sum_squares, mut sum_c) = (0.0, 0.0);
-        for p in inliers {
-            let Ok(sigma_u) = direction_covariance(&p.position, &configured) else { continue };
-            sum_squares += (p.doppler + p.position.normalize().dot(&v)).powi(2);
-            sum_c += (v.transpose() * sigma_u * v)[(0, 0)];
-        }
-        let n = inliers.len();
-        if n > 3 {
-            let corrected = sum_squares * n as f64 / ((n - 3) as f64 * kept_variance);
-            self.noise_level.observe(&ScanResiduals { n, sum_squares: corrected, sum_direction_terms: sum_c });
+        if let Some(scan) = ScanResiduals::of(inliers, &v, &cfg.radar.point_noise(), kept_variance) {
+            self.noise_level.observe(&scan);
         }
     }
 }
