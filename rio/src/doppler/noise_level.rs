@@ -10,8 +10,8 @@
 //!
 //! `a` is the Doppler noise variance and `κ` the ratio of the true to the configured
 //! angular variance. At rest `c ≈ 0` and the scans measure `a`; moving, they measure `κ`.
-//! Both are fitted by weighted least squares over the scans (each scan one equation,
-//! `Σ r² = n a + κ Σ c`, with the variance of a sum of squares as its weight), with
+//! Both are fitted by weighted least squares over the static points (each point one
+//! equation `r² = a + κ c`, with the variance of a square as its weight), with
 //! exponential forgetting and a weak prior at the configuration, and kept non-negative.
 //!
 //! Two biases that made an earlier version of this fit read 0.4–0.8 of the truth are
@@ -33,13 +33,13 @@ const FORGETTING: f64 = 1.0 - 1.0 / 1000.0;
 /// that data outweighs it within a second of rest (for `a`) or of motion (for `κ`).
 const PRIOR_POINTS: f64 = 30.0;
 
-/// Speed at which the prior on `κ` is weighted, m/s. A scan's information on `κ` grows
-/// with the fourth power of the speed, so this sets how much motion outweighs the prior.
-/// Weighted at 1 m/s it outweighed a whole slow flight (the simulated mission, 0.4 m/s on
-/// average, learnt 1.4² for a true 2²); at 0.2 m/s early scans pushed the level to its
-/// cap and the wider selection let clutter keep it there; at 0.5 m/s the mission learns
-/// 1.8² (docs/rio-models.md, "Radar noise from the data").
-const PRIOR_SPEED: f64 = 0.5;
+/// Speed at which the prior on `κ` is weighted, m/s: a typical speed of a small drone. A
+/// point's information on `κ` grows with the fourth power of the speed, so a slow flight
+/// learns slowly (the simulated mission, 0.4 m/s on average, learns 1.3² for a true 2²).
+/// A weaker prior (0.5 m/s) learnt the slow flight's 2² but overestimated a faster one
+/// that never rested (1.5² to 2.3² for a true 1; tests/estimator_robustness.rs), where
+/// something beyond first-order direction noise, not yet found, grows the residuals.
+const PRIOR_SPEED: f64 = 1.0;
 
 /// Largest accepted `κ`: angular noise three times the configured one. Beyond it the
 /// residuals are not direction noise (timing, vibration, moving targets) and the
@@ -60,41 +60,37 @@ pub struct DopplerNoiseLevel {
     points: f64,
 }
 
-/// One scan's static points, as the fit needs them.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// One scan's static points, as the fit needs them: per point `(c, r²)`, (m/s)², with
+/// `r²` corrected for the fit's 3 degrees of freedom and the variance the selection
+/// clipped. Per point, not per scan: within one scan the points along the velocity
+/// (`c ≈ 0`) measure `a` and those across it `κ`, so the two separate without a rest.
+#[derive(Clone, Debug, PartialEq)]
 pub struct ScanResiduals {
-    /// Points.
-    pub n: usize,
-    /// `Σ r²`, (m/s)², already corrected for the fit's 3 degrees of freedom and the
-    /// variance the selection clipped.
-    pub sum_squares: f64,
-    /// `Σ c`, (m/s)²: the direction terms at the configured angular noise.
-    pub sum_direction_terms: f64,
+    pub points: Vec<(f64, f64)>,
 }
 
 impl ScanResiduals {
-    /// The sums of the static `points` about the radar velocity `velocity` (radar frame;
-    /// the scan's compensated fit), with the direction terms at the `configured` detection
-    /// noise: `Σ r²` corrected by `n/(n − 3)` for the fit and by `kept_variance` for the
-    /// selection's clip. Points without a direction are skipped; None below 4 points.
+    /// The residuals of the static `points` about the radar velocity `velocity` (radar
+    /// frame; the scan's compensated fit), with the direction terms at the `configured`
+    /// detection noise, `r²` times `n/(n − 3)` and over `kept_variance`. Points without a
+    /// direction are skipped; None below 4 points.
     pub fn of(
         points: &[RadarPoint],
         velocity: &Vector3<f64>,
         configured: &PointNoise,
         kept_variance: f64,
     ) -> Option<Self> {
-        let (mut n, mut sum_squares, mut sum_direction_terms) = (0usize, 0.0, 0.0);
-        for p in points {
-            let Ok(sigma_u) = direction_covariance(&p.position, configured) else { continue };
-            sum_squares += (p.doppler + p.position.normalize().dot(velocity)).powi(2);
-            sum_direction_terms += (velocity.transpose() * sigma_u * velocity)[(0, 0)];
-            n += 1;
-        }
-        (n > 3).then(|| ScanResiduals {
-            n,
-            sum_squares: sum_squares * n as f64 / ((n - 3) as f64 * kept_variance),
-            sum_direction_terms,
-        })
+        let pairs: Vec<(f64, f64)> = points
+            .iter()
+            .filter_map(|p| {
+                let sigma_u = direction_covariance(&p.position, configured).ok()?;
+                let r = p.doppler + p.position.normalize().dot(velocity);
+                Some(((velocity.transpose() * sigma_u * velocity)[(0, 0)], r * r))
+            })
+            .collect();
+        let n = pairs.len();
+        let factor = n as f64 / ((n as f64 - 3.0) * kept_variance);
+        (n > 3).then(|| ScanResiduals { points: pairs.into_iter().map(|(c, r2)| (c, r2 * factor)).collect() })
     }
 }
 
@@ -133,27 +129,26 @@ impl DopplerNoiseLevel {
         self.points
     }
 
-    /// Adds one scan and refits. Scans of fewer than 4 points or with non-finite sums add
-    /// nothing but the forgetting.
+    /// Adds one scan and refits. Scans of fewer than 4 points, or non-finite or negative
+    /// values, add nothing but the forgetting.
     pub fn observe(&mut self, scan: &ScanResiduals) {
         self.normal *= FORGETTING;
         self.rhs *= FORGETTING;
         self.points *= FORGETTING;
-        let usable = scan.n >= 4
-            && scan.sum_squares.is_finite()
-            && scan.sum_direction_terms.is_finite()
-            && scan.sum_squares >= 0.0
-            && scan.sum_direction_terms >= 0.0;
+        let usable = scan.points.len() >= 4
+            && scan.points.iter().all(|(c, r2)| c.is_finite() && r2.is_finite() && *c >= 0.0 && *r2 >= 0.0);
         if usable {
-            let n = scan.n as f64;
-            let x = Vector2::new(n, scan.sum_direction_terms);
-            // Var(Σ r²) = 2 Σ (a + κ c)² ≈ 2 n v̄², v̄ the mean variance at the current fit
-            // (floored so that a noise-free sensor's zero does not divide).
-            let mean = (self.estimate.dot(&x) / n).max(1e-12 * self.prior_scale());
-            let weight = 1.0 / (2.0 * n * mean * mean);
-            self.normal += x * x.transpose() * weight;
-            self.rhs += x * (scan.sum_squares * weight);
-            self.points += n;
+            // Var(r²) = 2 (a + κ c)² at the current fit (floored so that a noise-free
+            // sensor's zero does not divide).
+            let floor = 1e-12 * self.prior_scale();
+            for &(c, r2) in &scan.points {
+                let x = Vector2::new(1.0, c);
+                let variance = self.estimate.dot(&x).max(floor);
+                let weight = 1.0 / (2.0 * variance * variance);
+                self.normal += x * x.transpose() * weight;
+                self.rhs += x * (r2 * weight);
+            }
+            self.points += scan.points.len() as f64;
         }
         self.estimate = self.solve();
     }
@@ -185,8 +180,18 @@ mod tests {
     /// A scan of `n` static points with Doppler variance `a` and direction terms `c` at
     /// angular scale `kappa`, with the sums a caller would give.
     fn scan(rng: &mut GaussianRng, n: usize, a: f64, kappa: f64, c: f64) -> ScanResiduals {
-        let sum: f64 = (0..n).map(|_| (a + kappa * c) * rng.normal().powi(2)).sum();
-        ScanResiduals { n, sum_squares: sum, sum_direction_terms: n as f64 * c }
+        // Points from along the velocity (c ≈ 0) to across it (2c).
+        let points = (0..n)
+            .map(|k| {
+                let ck = 2.0 * c * k as f64 / n as f64;
+                (ck, (a + kappa * ck) * rng.normal().powi(2))
+            })
+            .collect();
+        ScanResiduals { points }
+    }
+
+    fn uniform(n: usize, c: f64, r2: f64) -> ScanResiduals {
+        ScanResiduals { points: vec![(c, r2); n] }
     }
 
     #[test]
@@ -212,7 +217,7 @@ mod tests {
     fn exact_directions_give_no_direction_noise_and_stay_finite() {
         let mut level = DopplerNoiseLevel::new(0.05, 2e-3);
         for _ in 0..200 {
-            level.observe(&ScanResiduals { n: 30, sum_squares: 0.0, sum_direction_terms: 30.0 * 2e-3 });
+            level.observe(&uniform(30, 2e-3, 0.0));
         }
         assert!(level.direction_scale() < 0.01 && level.doppler_variance() < 1e-6);
         assert!(level.direction_scale() >= 0.0 && level.doppler_variance() >= 0.0);
@@ -222,8 +227,8 @@ mod tests {
     fn unusable_scans_change_nothing_but_the_memory() {
         let mut level = DopplerNoiseLevel::new(0.05, 2e-3);
         let before = level.clone();
-        level.observe(&ScanResiduals { n: 3, sum_squares: 1.0, sum_direction_terms: 0.0 });
-        level.observe(&ScanResiduals { n: 30, sum_squares: f64::NAN, sum_direction_terms: 0.0 });
+        level.observe(&uniform(3, 0.0, 1.0));
+        level.observe(&uniform(30, 0.0, f64::NAN));
         assert_eq!(level.estimate, before.estimate);
         assert_eq!(level.points(), 0.0);
     }
@@ -232,7 +237,7 @@ mod tests {
     fn residuals_far_beyond_direction_noise_are_capped() {
         let mut level = DopplerNoiseLevel::new(0.05, 2e-3);
         for _ in 0..300 {
-            level.observe(&ScanResiduals { n: 30, sum_squares: 30.0 * 1.0, sum_direction_terms: 30.0 * 2e-3 });
+            level.observe(&uniform(30, 2e-3, 1.0));
         }
         assert_eq!(level.direction_scale(), MAX_DIRECTION_SCALE);
     }
