@@ -18,7 +18,7 @@ mod transition;
 pub use initialization::{init_from_rest, init_from_state, ImuInit, InitSigmas, RestInitConfig};
 pub use noise::ImuNoise;
 pub use process_model::{ImuBlocks, ImuInterval, ImuProcessModel};
-pub use rest::{InitError, RestDetector, RestPeriod};
+pub use rest::{InitError, RestDetector, RestPeriod, RestSensor, StretchEnd};
 pub use state::{ImuError, ImuState, IDX_BA, IDX_BG, IDX_P, IDX_THETA, IDX_V, IMU_DOF};
 pub use strapdown::{integrate, GRAVITY, GRAVITY_MAGNITUDE};
 pub use transition::{propagate, ImuMatrix, ImuPropagation};
