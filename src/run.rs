@@ -19,9 +19,11 @@ pub enum Start {
     Rest { reference: Option<StampedPose> },
 }
 
-/// Seconds of IMU data searched for the initial rest period. Short on purpose: a
-/// threshold detector cannot tell a gentle vertical take-off from rest, so only the
-/// first seconds of a recording that starts at rest are used.
+/// Seconds of IMU data searched for the initial rest period. The detector ends the
+/// rest where it resolves a take-off, but a take-off as gentle as the simulated
+/// mission's (acceleration rising from zero) is resolved late under vibration: 0.3-0.4 s
+/// at the drone noise, 2-7 s at three times it (docs/imu.md). The bound keeps the
+/// start inside a rest of this length whatever the vibration.
 const REST_SEARCH_S: f64 = 2.0;
 
 /// Yaw accuracy of a reference pose (ground truth or a known start), rad.
@@ -47,14 +49,9 @@ fn initial_state(records: &[Record], start: Start, filter_noise: &ImuNoise) -> e
         Start::Rest { reference } => {
             let window: Vec<ImuSample> =
                 imu.iter().take_while(|s| s.t.seconds_since(first.t) <= REST_SEARCH_S).copied().collect();
-            // Rest is detected against the IMU's datasheet noise first: the filter's
-            // vibration-inflated densities would mistake a gentle take-off for rest. An IMU
-            // noisier than its datasheet finds no rest that way; then the filter's densities
-            // are used (within the short window, so the take-off is still excluded).
-            let (mut init, period) =
-                init_from_rest(&window, &sensors::imu::ImuNoise::default(), &RestInitConfig::default())
-                    .or_else(|_| init_from_rest(&window, filter_noise, &RestInitConfig::default()))
-                    .map_err(|e| eskf::FilterError::model("initialisation", e.to_string()))?;
+            // The detector measures the noise in the data; the filter's densities are its floor.
+            let (mut init, period) = init_from_rest(&window, filter_noise, &RestInitConfig::default())
+                .map_err(|e| eskf::FilterError::model("initialisation", e.to_string()))?;
             if let Some(r) = reference {
                 // Keep the IMU's roll and pitch; take position and yaw from the reference.
                 let (roll, pitch, _) = init.state.q.euler_angles();
