@@ -20,10 +20,10 @@ pub enum Start {
 }
 
 /// Seconds of IMU data searched for the initial rest period. The detector ends the
-/// rest where it resolves a take-off, but a take-off as gentle as the simulated
-/// mission's (acceleration rising from zero) is resolved late under vibration: 0.3-0.4 s
-/// at the drone noise, 2-7 s at three times it (docs/imu.md). The bound keeps the
-/// start inside a rest of this length whatever the vibration.
+/// rest where it resolves a take-off, but one as gentle as the simulated mission's
+/// (acceleration rising from zero) is resolved late: up to 0.8 s after it at the
+/// drone noise, 2.4-6.6 s at three times it (docs/imu.md). The bound keeps the start
+/// inside any rest of this length, whatever the vibration.
 const REST_SEARCH_S: f64 = 2.0;
 
 /// Yaw accuracy of a reference pose (ground truth or a known start), rad.

@@ -65,7 +65,10 @@ fn measure_the_end_of_rest_on_the_mission() {
             let sim = mission(seed, k);
             let rest = RestDetector::default().detect(&sim.imu, &drone);
             let end = rest.map(|r| r.end.seconds_since(take_off(&sim)));
-            println!("noise {k:?} seed {seed}: rest end - take-off {end:.3?}");
+            // As `rio run` searches: the first 2 s.
+            let first: Vec<_> = sim.imu.iter().take_while(|s| s.t.seconds_since(sim.start) <= 2.0).copied().collect();
+            let window = RestDetector::default().detect(&first, &drone).map(|r| r.end.seconds_since(sim.start));
+            println!("noise {k:?} seed {seed}: rest end - take-off {end:.3?}; in the first 2 s, rest ends at {window:.3?} s");
         }
     }
     let sim = mission(1, None);

@@ -197,8 +197,8 @@ fn unordered_and_too_few_samples_are_errors() {
 #[ignore]
 fn measure_false_breaks_and_the_end_of_rest() {
     let seeds = 1..=200u64;
-    for chi2 in [20.0, 25.0, 30.0, 40.0] {
-        let detector = RestDetector { shift_chi2: chi2, ..RestDetector::default() };
+    for (chi2, window_s) in [(20.0, 0.1), (25.0, 0.1), (30.0, 0.1), (40.0, 0.1), (25.0, 0.05), (25.0, 0.2)] {
+        let detector = RestDetector { shift_chi2: chi2, window_s, ..RestDetector::default() };
         let broken = seeds
             .clone()
             .filter(|&seed| {
@@ -206,7 +206,7 @@ fn measure_false_breaks_and_the_end_of_rest() {
                 detector.detect(&samples, &drone_noise()).map_or(true, |r| r.last != samples.len() - 1)
             })
             .count();
-        print!("chi2 {chi2}: 10 s rests cut short {broken}/200;");
+        print!("chi2 {chi2}, window {window_s} s: 10 s rests cut short {broken}/200;");
         for climb in [0.5, 1.0] {
             let ends: Vec<f64> = seeds
                 .clone()
