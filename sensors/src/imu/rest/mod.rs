@@ -39,7 +39,7 @@ pub struct RestDetector {
     /// Sub-window length, s: short enough to place the end of rest, long enough
     /// (20 samples at 200 Hz) to measure the scatter within it.
     pub window_s: f64,
-    /// Threshold of the shift statistic (chi-squared, 3 dof: 25 has p = 1.6e-5 for
+    /// Threshold of the shift statistic (chi-squared, 3 dof: 25 has p = 1.5e-5 for
     /// one split; measured false breaks in docs/imu.md).
     pub shift_chi2: f64,
     /// Smallest shift of the mean specific force that is motion, m/s^2: for what white
