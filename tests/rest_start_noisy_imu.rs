@@ -39,7 +39,11 @@ fn first_estimate(sim: &Simulation) -> Time {
 fn assert_starts_in_rest(sim: &Simulation, what: &str) {
     let t0 = first_estimate(sim);
     let since_start = t0.seconds_since(sim.start);
-    assert!(t0 < take_off(sim), "{what}: the first estimate is {since_start:.3} s after the start, take-off at {:.1} s", sim.config.mission.rest_s);
+    assert!(
+        t0 < take_off(sim),
+        "{what}: the first estimate is {since_start:.3} s after the start, take-off at {:.1} s",
+        sim.config.mission.rest_s
+    );
     assert!(since_start >= RestDetector::default().min_duration_s, "{what}: starts at {since_start:.3} s");
 }
 
@@ -68,7 +72,9 @@ fn measure_the_end_of_rest_on_the_mission() {
             // As `rio run` searches: the first 2 s.
             let first: Vec<_> = sim.imu.iter().take_while(|s| s.t.seconds_since(sim.start) <= 2.0).copied().collect();
             let window = RestDetector::default().detect(&first, &drone).map(|r| r.end.seconds_since(sim.start));
-            println!("noise {k:?} seed {seed}: rest end - take-off {end:.3?}; in the first 2 s, rest ends at {window:.3?} s");
+            println!(
+                "noise {k:?} seed {seed}: rest end - take-off {end:.3?}; in the first 2 s, rest ends at {window:.3?} s"
+            );
         }
     }
     let sim = mission(1, None);

@@ -27,7 +27,13 @@ fn vibrating_noise() -> ImuNoise {
 
 /// `secs` of samples reading specific force `f(t)` and rate `w(t)` (t in s), plus
 /// `noise` and small biases.
-fn stream(noise: ImuNoise, secs: f64, seed: u64, f: impl Fn(f64) -> Vector3<f64>, w: impl Fn(f64) -> Vector3<f64>) -> Vec<ImuSample> {
+fn stream(
+    noise: ImuNoise,
+    secs: f64,
+    seed: u64,
+    f: impl Fn(f64) -> Vector3<f64>,
+    w: impl Fn(f64) -> Vector3<f64>,
+) -> Vec<ImuSample> {
     let mut imu = NoisyImu::new(noise, Vector3::new(0.03, -0.02, 0.05), Vector3::new(2e-3, -1e-3, 3e-3), seed);
     (0..=(secs * RATE) as i64)
         .map(|k| {
@@ -124,7 +130,10 @@ fn a_gentle_take_off_from_the_start_is_not_rest() {
         let err = RestDetector::default().detect(&samples, &drone_noise()).unwrap_err();
         let InitError::NoRestPeriod { ended, .. } = err else { panic!("seed {seed}: {err:?}") };
         // Short stretches end in motion; one that lasts is not at g.
-        let broke = matches!(ended, StretchEnd::Moved { sensor: RestSensor::Accelerometer, .. } | StretchEnd::NotGravity { .. });
+        let broke = matches!(
+            ended,
+            StretchEnd::Moved { sensor: RestSensor::Accelerometer, .. } | StretchEnd::NotGravity { .. }
+        );
         assert!(broke, "seed {seed}: {err}");
     }
 }

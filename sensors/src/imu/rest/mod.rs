@@ -162,8 +162,7 @@ impl RestDetector {
         if !non_negative.iter().all(|x| x.is_finite() && *x >= 0.0) {
             return Err(InitError::InvalidSettings("durations, floors, allowances and sigma_factor must be >= 0"));
         }
-        if !(self.window_s.is_finite() && self.window_s > 0.0 && self.shift_chi2.is_finite() && self.shift_chi2 > 0.0)
-        {
+        if !(self.window_s.is_finite() && self.window_s > 0.0 && self.shift_chi2.is_finite() && self.shift_chi2 > 0.0) {
             return Err(InitError::InvalidSettings("window_s and shift_chi2 must be > 0"));
         }
         Ok(())

@@ -101,7 +101,8 @@ impl ShiftTest {
             RestSensor::Gyroscope => &self.gyro,
         };
         let pooled = total.sample_variance(lim.variance_floor);
-        let var = before.sample_variance(0.0).sup(&pooled) / before.n + after.sample_variance(0.0).sup(&pooled) / after.n;
+        let var =
+            before.sample_variance(0.0).sup(&pooled) / before.n + after.sample_variance(0.0).sup(&pooled) / after.n;
         let d = after.mean() - before.mean();
         let moved_by = d.norm();
         let information: f64 = (0..3).filter(|&k| d[k] != 0.0).map(|k| (d[k] / moved_by).powi(2) / var[k]).sum();
