@@ -65,6 +65,13 @@ pub struct Span {
     pub gyro: Moments,
 }
 
+impl Add for Span {
+    type Output = Span;
+    fn add(self, o: Span) -> Span {
+        Span { accel: self.accel + o.accel, gyro: self.gyro + o.gyro }
+    }
+}
+
 impl Sub for Span {
     type Output = Span;
     fn sub(self, o: Span) -> Span {
@@ -96,8 +103,7 @@ impl Windows {
                 accel: Moments::of_window(s.iter().map(|x| x.accel)),
                 gyro: Moments::of_window(s.iter().map(|x| x.gyro)),
             };
-            let last = cumulative[cumulative.len() - 1];
-            cumulative.push(Span { accel: last.accel + window.accel, gyro: last.gyro + window.gyro });
+            cumulative.push(cumulative[cumulative.len() - 1] + window);
         }
         Windows { bounds, cumulative }
     }
