@@ -9,7 +9,7 @@
 use eskf::Time;
 use nalgebra::Vector3;
 use rio::{OnlineEstimator, RioConfig};
-use sensors::imu::{define_world_frame, init_from_rest, ImuNoise, ImuState, RestInitConfig};
+use sensors::imu::{define_world_frame, init_from_rest, ImuState, RestInitConfig};
 use sensors::{Extrinsics, ImuSample, RadarScan};
 
 /// What the controller gets: the estimate at the newest IMU time.
@@ -44,8 +44,8 @@ impl Observer {
         if !(max_scan_delay_s.is_finite() && (0.0..=10.0).contains(&max_scan_delay_s)) {
             return Err(eskf::FilterError::model("fly", "max_scan_delay_s must be in [0, 10] s"));
         }
-        let (mut init, period) = init_from_rest(rest, &ImuNoise::default(), &RestInitConfig::default())
-            .or_else(|_| init_from_rest(rest, &config.imu, &RestInitConfig::default()))
+        // The detector measures the noise in the data; the filter's densities are its floor.
+        let (mut init, period) = init_from_rest(rest, &config.imu, &RestInitConfig::default())
             .map_err(|e| eskf::FilterError::model("initialisation", e.to_string()))?;
         define_world_frame(&mut init, start_position, start_yaw);
         let first = ImuSample { t: init.t, ..rest[period.last] };
