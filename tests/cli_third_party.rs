@@ -92,7 +92,7 @@ fn without_ground_truth_flight_a_is_the_run_that_starts_from_it() {
     let (d_with, d_without) = (metric(&m_with, "final_drift_percent"), metric(&m_without, "final_drift_percent"));
     eprintln!("flight-a final drift: {d_without:.3} % without ground truth, {d_with:.3} % from it");
     // The start defines the world frame either way; flight-a starts at the origin with
-    // identity orientation, so both runs are one (measured: identical, 0.49 %).
+    // identity orientation, so both runs are one (measured: identical, 0.51 %).
     assert!((d_with - d_without).abs() < 0.1, "{d_without} % vs {d_with} %");
     assert!(d_without < 1.0, "{d_without} %");
     // The flight rests for its first 3 s: the yaw moves only as the gyroscope says.
@@ -111,7 +111,7 @@ fn the_defaults_track_the_noise_free_flight_as_they_track_a_noisy_one() {
     let Some(dataset) = shared("flight-a-noiseless") else { return };
     // The defaults assume an AWR1843's 1.5° and 3° of angular noise; the radar noise
     // learnt from the Doppler residuals says there is none, so nothing is
-    // over-corrected (measured 0.013 % and 0.001 m; 2.6 % and 0.145 m before).
+    // over-corrected (measured 0.012 % and 0.001 m; 2.6 % and 0.145 m before).
     let defaults = run(&without_ground_truth(&dataset, "clean"), None, "clean");
     let m = evaluate(&defaults, &dataset);
     let (drift, ate) = (metric(&m, "final_drift_percent"), metric(&m, "ate_rmse_se3_m"));
@@ -128,8 +128,8 @@ fn the_defaults_track_the_noise_free_flight_as_they_track_a_noisy_one() {
 fn an_unknown_noisier_radar_keeps_its_doppler_points() {
     let Some(dataset) = shared("flight-b") else { return };
     // flight-b: noise not given (about twice the defaults' angular noise), 10 Hz, faster,
-    // the calibration off by up to 25 cm and 15°. Measured on the defaults: 0.76 %
-    // final drift, SE(3) ATE 0.23 m, calibration 2.7 cm and 3.7° off, 3.5 % of the
+    // the calibration off by up to 25 cm and 15°. Measured on the defaults: 0.69 %
+    // final drift, SE(3) ATE 0.22 m, calibration 2.6 cm and 3.4° off, 4.4 % of the
     // Doppler points rejected (48 % before the noise was learnt from the data).
     let out = run(&without_ground_truth(&dataset, "b"), None, "b");
     let m = evaluate(&out, &dataset);

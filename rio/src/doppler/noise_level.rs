@@ -41,10 +41,14 @@ const PRIOR_POINTS: f64 = 30.0;
 /// something beyond first-order direction noise, not yet found, grows the residuals.
 const PRIOR_SPEED: f64 = 1.0;
 
-/// Largest accepted `κ`: angular noise three times the configured one. Beyond it the
-/// residuals are not direction noise (timing, vibration, moving targets) and the
-/// attenuation they would imply is not credible.
-pub const MAX_DIRECTION_SCALE: f64 = 9.0;
+/// Largest accepted `κ`: angular noise twice the configured one. Beyond it the first-order
+/// attenuation model no longer holds (`A` reaches about 0.5 along the narrow axis of a
+/// ±15° field of view; the simulated mission at twice the defaults' noise drifts 3 %
+/// even with its true noise: docs/montecarlo.md), and residuals that large are more
+/// likely timing or vibration than direction noise: on the real TI recording, whose scan
+/// stamps are tens of milliseconds off (docs/rio-models.md, "Radar time offset"), the
+/// ratio ran to a cap of 3 and the height fell to −2.5 m (−1.1 m at this cap).
+pub const MAX_DIRECTION_SCALE: f64 = 4.0;
 
 /// The running fit of `E[r²] = a + κ c` over the scans.
 #[derive(Clone, Debug, PartialEq)]
