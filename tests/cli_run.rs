@@ -51,6 +51,27 @@ fn check_output_folder(out: &Path) {
     assert!(!truth.is_empty());
     let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
     assert!(summary.contains("ATE RMSE"), "{summary}");
+    check_scans_csv(&out.join("scans.csv"));
+}
+
+/// scans.csv: a header, then one row per scan of as many fields, times increasing, the
+/// static points never more than the points kept.
+fn check_scans_csv(path: &Path) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name}"));
+    let (t, kept, statics) = (col("t"), col("points_kept"), col("static_points"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert!(rows.len() > 10, "{} scans", rows.len());
+    let mut last = f64::MIN;
+    for r in &rows {
+        assert!(r.len() >= header.len() - 1, "{r:?}");
+        let now: f64 = r[t].parse().unwrap();
+        assert!(now > last, "scan times not increasing at {now}");
+        last = now;
+        assert!(r[statics].parse::<usize>().unwrap() <= r[kept].parse::<usize>().unwrap(), "{r:?}");
+    }
 }
 
 #[test]
