@@ -276,7 +276,7 @@ fn learnt_noise(scale: f64, seed: u64) -> (f64, f64) {
         let statics: Vec<RadarPoint> = sel.indices.iter().map(|&i| scan[i]).collect();
         let noise = EgoVelocityNoise {
             doppler_sigma: sigma_d,
-            point_noise: &working,
+            point_noise: working,
             direction_scale: level.direction_scale() / kappa,
             kept_variance: clipped_variance(band),
         };

@@ -60,8 +60,6 @@ pub struct DopplerNoiseLevel {
     prior_normal: Matrix2<f64>,
     prior_rhs: Vector2<f64>,
     estimate: Vector2<f64>,
-    /// Points observed, forgotten as the equations are.
-    points: f64,
 }
 
 /// One scan's static points, as the fit needs them: per point `(c, r²)`, (m/s)², with
@@ -114,7 +112,6 @@ impl DopplerNoiseLevel {
             prior_normal,
             prior_rhs: prior_normal * estimate,
             estimate,
-            points: 0.0,
         }
     }
 
@@ -128,17 +125,11 @@ impl DopplerNoiseLevel {
         self.estimate[1]
     }
 
-    /// Static points the estimate rests on (forgotten as the data is).
-    pub fn points(&self) -> f64 {
-        self.points
-    }
-
     /// Adds one scan and refits. Scans of fewer than 4 points, or non-finite or negative
     /// values, add nothing but the forgetting.
     pub fn observe(&mut self, scan: &ScanResiduals) {
         self.normal *= FORGETTING;
         self.rhs *= FORGETTING;
-        self.points *= FORGETTING;
         let usable = scan.points.len() >= 4
             && scan.points.iter().all(|(c, r2)| c.is_finite() && r2.is_finite() && *c >= 0.0 && *r2 >= 0.0);
         if usable {
@@ -152,7 +143,6 @@ impl DopplerNoiseLevel {
                 self.normal += x * x.transpose() * weight;
                 self.rhs += x * (r2 * weight);
             }
-            self.points += scan.points.len() as f64;
         }
         self.estimate = self.solve();
     }
@@ -234,7 +224,7 @@ mod tests {
         level.observe(&uniform(3, 0.0, 1.0));
         level.observe(&uniform(30, 0.0, f64::NAN));
         assert_eq!(level.estimate, before.estimate);
-        assert_eq!(level.points(), 0.0);
+        assert_eq!(level.normal, Matrix2::zeros());
     }
 
     #[test]

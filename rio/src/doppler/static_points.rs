@@ -37,7 +37,8 @@ pub struct StaticSelection {
 /// `1 − 2 g φ(g) / (2Φ(g) − 1)` (0.925 at g = 2.576, the 99 % band).
 pub fn clipped_variance(g: f64) -> f64 {
     let phi = (-0.5 * g * g).exp() / (2.0 * std::f64::consts::PI).sqrt();
-    let inside = erf(g / std::f64::consts::SQRT_2);
+    // P(|Z| ≤ g) = P(Z² ≤ g²), a χ²(1) probability.
+    let inside = eskf::chi2::cdf(g * g, 1);
     (1.0 - 2.0 * g * phi / inside).max(1e-6)
 }
 
@@ -126,15 +127,6 @@ fn median_abs(values: impl Iterator<Item = f64>) -> Option<f64> {
     }
     abs.sort_by(f64::total_cmp);
     Some(abs[abs.len() / 2])
-}
-
-/// The error function (Abramowitz and Stegun 7.1.26, |error| < 1.5e-7: ample for a
-/// variance factor).
-fn erf(x: f64) -> f64 {
-    let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
-    let poly =
-        t * (0.254_829_592 + t * (-0.284_496_736 + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
-    (1.0 - poly * (-x * x).exp()).copysign(x)
 }
 
 #[cfg(test)]

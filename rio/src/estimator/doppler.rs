@@ -9,7 +9,7 @@ use crate::doppler::ransac::estimate_ego_velocity;
 use crate::doppler::static_points::{clipped_variance, select_static};
 use crate::doppler::unwrap::unwrap_points;
 use crate::models::doppler::radar_velocity;
-use crate::models::{direction_covariance, DopplerVelocity, EgoVelocity, EgoVelocityNoise, PointNoise, TimeShift};
+use crate::models::{direction_covariance, DopplerVelocity, EgoVelocity, EgoVelocityNoise, TimeShift};
 use eskf::{Result, UpdateReport};
 use nalgebra::Vector3;
 use sensors::imu::GRAVITY;
@@ -23,18 +23,6 @@ const MAX_SCATTER_RATIO: f64 = 3.0;
 
 pub(super) fn counts(r: &UpdateReport) -> UpdateCounts {
     UpdateCounts { accepted: r.accepted_groups(), rejected: r.rejected_groups() }
-}
-
-/// The radar noise the Doppler stage weighs points with: the learnt level, never below
-/// the configured one (a floor: a sensor cleaner than configured is trusted no more than
-/// configured, which costs nothing in bias).
-struct WorkingNoise {
-    /// Doppler σ, m/s.
-    doppler_sigma: f64,
-    /// The configured detection noise with its angles scaled to the working level.
-    point_noise: PointNoise,
-    /// The learnt direction-noise variance over the working one (≤ 1), for the attenuation.
-    direction_scale: f64,
 }
 
 impl RioEstimator {
@@ -67,21 +55,10 @@ impl RioEstimator {
             }
         };
         report.ransac_inliers = seed.len();
-        let noise = self.working_noise(cfg);
         let band = eskf::chi2::quantile_cached(cfg.gating.doppler, 1).sqrt();
-        // The selection's shape is the configured one: the scan's own scale sets its width.
-        // (Shaped by the learnt level, a high estimate widens the band, the band admits
-        // clutter, and the clutter raises the estimate: it ran to its cap.)
-        let configured = cfg.radar.point_noise();
-        let spread = |p: &RadarPoint, v: &Vector3<f64>| {
-            let c =
-                direction_covariance(&p.position, &configured).map_or(f64::NAN, |s| (v.transpose() * s * v)[(0, 0)]);
-            (noise.doppler_sigma.powi(2) + c).sqrt()
-        };
-        let selection = select_static(&points, &seed, &spread, band, cfg.ransac.min_inliers);
-        let scale = selection.as_ref().map_or(1.0, |s| s.scale);
+        let noise = self.working_noise(cfg, clipped_variance(band));
+        let (selected, scale) = self.select_static_points(&points, seed, noise.doppler_sigma, band, cfg);
         report.doppler_scale = scale;
-        let selected = selection.map_or(seed, |s| s.indices);
         report.static_points = selected.len();
         let inliers: Vec<RadarPoint> = selected.iter().map(|&i| points[i]).collect();
         if scale > MAX_SCATTER_RATIO {
@@ -102,23 +79,51 @@ impl RioEstimator {
                     report.doppler = counts(&self.filter.update(&model)?);
                 }
                 DopplerModel::BiasCompensated => {
-                    let kept = clipped_variance(band);
-                    self.compensated_doppler_update(&inliers, points.len(), &noise, kept, cfg, report)?;
+                    self.compensated_doppler_update(&inliers, points.len(), &noise, cfg, report)?;
                 }
             }
         }
         Ok((points, Some(inliers)))
     }
 
-    /// The learnt noise level floored at the configured one (see [`WorkingNoise`]).
-    fn working_noise(&self, cfg: &RioConfig) -> WorkingNoise {
+    /// RANSAC's consensus `seed` re-selected at the scan's noise level
+    /// (doppler::static_points), and the scale of its residuals (1 when not measured).
+    /// The selection's shape is the configured one: the scan's own scale sets its width.
+    /// (Shaped by the learnt level, a high estimate widens the band, the band admits
+    /// clutter, and the clutter raises the estimate: it ran to its cap.)
+    fn select_static_points(
+        &self,
+        points: &[RadarPoint],
+        seed: Vec<usize>,
+        doppler_sigma: f64,
+        band: f64,
+        cfg: &RioConfig,
+    ) -> (Vec<usize>, f64) {
+        let configured = cfg.radar.point_noise();
+        let spread = |p: &RadarPoint, v: &Vector3<f64>| {
+            let c =
+                direction_covariance(&p.position, &configured).map_or(f64::NAN, |s| (v.transpose() * s * v)[(0, 0)]);
+            (doppler_sigma.powi(2) + c).sqrt()
+        };
+        match select_static(points, &seed, &spread, band, cfg.ransac.min_inliers) {
+            Some(s) => (s.indices, s.scale),
+            None => (seed, 1.0),
+        }
+    }
+
+    /// The radar noise the Doppler update weighs points with: the learnt level, never
+    /// below the configured one (a floor: a sensor cleaner than configured is weighted as
+    /// configured, which costs nothing in bias), with the learnt direction noise for the
+    /// attenuation and `kept_variance` of the selection's clip.
+    fn working_noise(&self, cfg: &RioConfig, kept_variance: f64) -> EgoVelocityNoise {
         let learnt = &self.noise_level;
         let kappa = learnt.direction_scale();
         let working_kappa = kappa.max(1.0);
-        WorkingNoise {
+        EgoVelocityNoise {
             doppler_sigma: learnt.doppler_variance().sqrt().max(cfg.radar.doppler_sigma),
             point_noise: cfg.radar.point_noise().with_angles_scaled(working_kappa.sqrt()),
             direction_scale: kappa / working_kappa,
+            kept_variance,
         }
     }
 
@@ -129,19 +134,12 @@ impl RioEstimator {
         &mut self,
         inliers: &[RadarPoint],
         candidates: usize,
-        noise: &WorkingNoise,
-        kept_variance: f64,
+        noise: &EgoVelocityNoise,
         cfg: &RioConfig,
         report: &mut ScanReport,
     ) -> Result<()> {
         let (imu, ext, state, gyro) = (&self.imu, self.extrinsics, self.filter.state(), self.last_imu.gyro);
-        let working = EgoVelocityNoise {
-            doppler_sigma: noise.doppler_sigma,
-            point_noise: &noise.point_noise,
-            direction_scale: noise.direction_scale,
-            kept_variance,
-        };
-        let mut model = match EgoVelocity::from_points_with(state, imu, ext, gyro, inliers, &working) {
+        let mut model = match EgoVelocity::from_points_with(state, imu, ext, gyro, inliers, noise) {
             Ok(m) => m,
             Err(e) => {
                 report.warnings.push(format!("no Doppler update: {e}"));
@@ -153,7 +151,7 @@ impl RioEstimator {
         // Every static scene teaches the noise level, whether or not the filter agrees with
         // it: its residuals are about its own fit, and learning only from accepted scans
         // would keep the scans whose attenuation the current level under-models out.
-        self.learn_noise(inliers, &model, kept_variance, cfg);
+        self.learn_noise(inliers, &model, noise.kept_variance, cfg);
         let update = self.filter.update(&model)?;
         report.doppler_nis = update.groups.first().map_or(0.0, |g| g.statistic);
         let mut whole = counts(&update);

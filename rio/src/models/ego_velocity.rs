@@ -77,11 +77,11 @@ pub struct TimeShift {
 /// The noise model behind an [`EgoVelocity`] measurement (docs/rio-models.md, "Radar
 /// noise from the data").
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EgoVelocityNoise<'a> {
+pub struct EgoVelocityNoise {
     /// Doppler σ of the weights, m/s.
     pub doppler_sigma: f64,
     /// Detection noise whose direction term weights the points.
-    pub point_noise: &'a PointNoise,
+    pub point_noise: PointNoise,
     /// `κ`: the true direction-noise variance over `point_noise`'s, for the attenuation
     /// (1: `point_noise` is the truth; 0: exact directions).
     pub direction_scale: f64,
@@ -90,9 +90,9 @@ pub struct EgoVelocityNoise<'a> {
     pub kept_variance: f64,
 }
 
-impl<'a> EgoVelocityNoise<'a> {
+impl EgoVelocityNoise {
     /// The configured noise taken as the truth, points not clipped.
-    pub fn configured(doppler_sigma: f64, point_noise: &'a PointNoise) -> Self {
+    pub fn configured(doppler_sigma: f64, point_noise: PointNoise) -> Self {
         EgoVelocityNoise { doppler_sigma, point_noise, direction_scale: 1.0, kept_variance: 1.0 }
     }
 }
@@ -108,7 +108,7 @@ impl EgoVelocity {
         sigma: f64,
         point_noise: &PointNoise,
     ) -> Result<Self> {
-        Self::from_points_with(state, imu, extrinsics, gyro, points, &EgoVelocityNoise::configured(sigma, point_noise))
+        Self::from_points_with(state, imu, extrinsics, gyro, points, &EgoVelocityNoise::configured(sigma, *point_noise))
     }
 
     /// The measurement from `points` (static, radar frame), weighted at the radar velocity
@@ -136,7 +136,7 @@ impl EgoVelocity {
         for p in points {
             let point = DopplerPoint::new(&p.position, p.doppler)?;
             let u = point.direction;
-            let sigma_u = direction_covariance(&p.position, noise.point_noise)?;
+            let sigma_u = direction_covariance(&p.position, &noise.point_noise)?;
             let weight = 1.0 / (sigma * sigma + (v_hat.transpose() * sigma_u * v_hat)[(0, 0)]);
             info += u * u.transpose() * weight;
             spurious += sigma_u * (weight * noise.direction_scale);
