@@ -101,7 +101,10 @@ fn dense_config() -> SimConfig {
 fn describe(name: &str, est: &mut RioEstimator, scan: Option<&RadarScan>) {
     let n = est.filter().covariance().dim();
     let points = scan.map_or(String::new(), |s| format!(", scan of {} points", s.points.len()));
-    eprintln!("{name}: state dim {n}, {} landmarks{points}", est.landmark_count());
+    eprintln!(
+        "{name}: state dim {n}, {} landmarks{points}",
+        est.scan_stage::<rio::stages::LandmarkStage>().map_or(0, |s| s.pool().len())
+    );
 }
 
 fn bench_estimator(c: &mut Criterion) {

@@ -200,7 +200,9 @@ fn scans_without_points_are_reported_and_skipped() {
     out.print("empty scans");
     let empty: Vec<&ScanReport> = out.reports.iter().filter(|r| r.points_in == 0).collect();
     assert_eq!(empty.len(), emptied);
-    assert!(empty.iter().all(|r| r.ransac_failure.is_some() && r.doppler.accepted == 0 && r.landmark.accepted == 0));
+    assert!(empty.iter().all(|r| r.note("doppler").is_some()
+        && r.updates("doppler").accepted == 0
+        && r.updates("landmark").accepted == 0));
     out.assert_tracking(0.03);
 }
 
@@ -223,13 +225,13 @@ fn scans_of_pure_clutter_do_not_break_tracking() {
     let out = drive(&sim, &records);
     out.print("clutter scans");
     let ghosts: Vec<&ScanReport> = out.reports.iter().filter(|r| replaced.contains(&r.t)).collect();
-    let refused = ghosts.iter().filter(|r| r.ransac_failure.is_some() || r.doppler.rejected > 0).count();
+    let refused = ghosts.iter().filter(|r| r.note("doppler").is_some() || r.updates("doppler").rejected > 0).count();
     println!(
         "clutter scans: {} injected; RANSAC failed in {}, Doppler rows rejected in {refused}; landmark rows accepted {}, trail rows accepted {}",
         ghosts.len(),
-        ghosts.iter().filter(|r| r.ransac_failure.is_some()).count(),
-        ghosts.iter().map(|r| r.landmark.accepted).sum::<usize>(),
-        ghosts.iter().map(|r| r.trail.accepted).sum::<usize>(),
+        ghosts.iter().filter(|r| r.note("doppler").is_some()).count(),
+        ghosts.iter().map(|r| r.updates("landmark").accepted).sum::<usize>(),
+        ghosts.iter().map(|r| r.updates("trail").accepted).sum::<usize>(),
     );
     assert_eq!(ghosts.len(), replaced.len());
     // Random Dopplers have no consistent ego-velocity: RANSAC fails, or its chance
@@ -285,7 +287,7 @@ fn two_second_radar_outages() {
     // The estimator recovers: scans after each outage find static points and update.
     for &(_, end) in &outages {
         let after = out.reports.iter().find(|r| since_start(&sim, r.t) >= end).unwrap();
-        assert!(after.ransac_failure.is_none() && after.doppler.accepted > 0, "{after:?}");
+        assert!(after.note("doppler").is_none() && after.updates("doppler").accepted > 0, "{after:?}");
     }
 }
 
@@ -433,7 +435,7 @@ fn direct_api_edge_cases() {
     let reports = est.push_imu(sim.imu[1]).unwrap();
     assert_eq!(reports.len(), 2);
     assert!(reports[0].warnings.iter().any(|w| w.contains("late scan")), "{:?}", reports[0]);
-    assert!(reports[1].ransac_failure.is_some());
+    assert!(reports[1].note("doppler").is_some());
     // An IMU sample that is not newer than the state is skipped with a warning.
     assert!(est.push_imu(sim.imu[0]).unwrap().is_empty());
     assert_eq!(est.take_warnings().len(), 1);

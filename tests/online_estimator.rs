@@ -232,19 +232,21 @@ fn a_zero_budget_runs_the_doppler_update_only() {
     let mut config = RioConfig::default();
     config.online.scan_budget_ms = Some(0.0);
     let zero = drive(&sim, &records, config);
-    assert!(zero.reports.iter().all(|r| r.budget.landmarks_skipped && r.budget.trails_skipped));
-    assert!(zero.reports.iter().all(|r| r.trail.accepted + r.landmark.accepted == 0 && r.landmarks == 0));
-    let doppler: usize = zero.reports.iter().map(|r| r.doppler.accepted).sum();
+    assert!(zero.reports.iter().all(|r| r.skipped("landmark") && r.skipped("trail")));
+    assert!(zero.reports.iter().all(
+        |r| r.updates("trail").accepted + r.updates("landmark").accepted == 0 && r.value("landmarks") == Some(0.0)
+    ));
+    let doppler: usize = zero.reports.iter().map(|r| r.updates("doppler").accepted).sum();
     assert!(doppler > 1000, "{doppler} Doppler rows");
 
     let mut config = RioConfig::default();
     config.online.scan_budget_ms = Some(1e6);
     let ample = drive(&sim, &records, config);
     let unlimited = drive(&sim, &records, RioConfig::default());
-    assert!(ample.reports.iter().all(|r| !r.budget.landmarks_skipped && !r.budget.trails_skipped));
+    assert!(ample.reports.iter().all(|r| !r.skipped("landmark") && !r.skipped("trail")));
     let (dp, dq) = max_state_difference(&ample.last, &unlimited.last);
     assert!(dp < 1e-12 && dq < 1e-12, "an ample budget changes nothing: {dp}, {dq}");
-    let trails: usize = ample.reports.iter().map(|r| r.trail.accepted).sum();
+    let trails: usize = ample.reports.iter().map(|r| r.updates("trail").accepted).sum();
     assert!(trails > 100, "{trails} trail rows with an ample budget");
     // Doppler-only still tracks (drift within a few % over this short flight).
     let truth = sim.ground_truth.last().unwrap();

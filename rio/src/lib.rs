@@ -11,6 +11,7 @@ pub mod matching;
 pub mod models;
 pub mod online;
 pub mod preprocess;
+pub mod stages;
 pub mod trails;
 
 pub use config::{Ablation, RioConfig};

@@ -102,6 +102,12 @@ impl Trails {
         promote
     }
 
+    /// Puts back trails taken with [`take_promotable`](Self::take_promotable) and not
+    /// promoted after all.
+    pub fn restore(&mut self, trails: Vec<Trail>) {
+        self.trails.extend(trails);
+    }
+
     /// Drops every trail (e.g. after the clone FIFO was cleared).
     pub fn clear(&mut self) {
         self.trails.clear();

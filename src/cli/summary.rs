@@ -87,18 +87,14 @@ fn write_summary(t: &mut String, s: &SummaryInput) -> std::fmt::Result {
     let ext_deg = out.final_extrinsics.rotation.angle_to(&reference.rotation).to_degrees();
     writeln!(t, "    {label} {:>8.3} m   {:>6.2} deg", ext_m, ext_deg)?;
 
-    let total = |f: fn(&rio::ScanReport) -> usize| out.scans.iter().map(f).sum::<usize>();
-    writeln!(t, "  updates accepted (rejected)")?;
-    writeln!(t, "    Doppler points         {:>8} ({})", total(|s| s.doppler.accepted), total(|s| s.doppler.rejected))?;
-    writeln!(t, "    trail detections       {:>8} ({})", total(|s| s.trail.accepted), total(|s| s.trail.rejected))?;
-    writeln!(
-        t,
-        "    landmark ranges        {:>8} ({})",
-        total(|s| s.landmark.accepted),
-        total(|s| s.landmark.rejected)
-    )?;
-    writeln!(t, "    landmarks promoted     {:>8}", total(|s| s.promoted))?;
-
+    writeln!(t, "  updates accepted (rejected), per stage")?;
+    for name in out.scans.first().map_or(Vec::new(), |s| s.stages.iter().map(|st| st.name).collect()) {
+        let (accepted, rejected) =
+            out.scans.iter().map(|s| s.updates(name)).fold((0, 0), |(a, r), u| (a + u.accepted, r + u.rejected));
+        writeln!(t, "    {name:<22} {accepted:>8} ({rejected})")?;
+    }
+    let promoted: f64 = out.scans.iter().filter_map(|s| s.value("promoted")).sum();
+    writeln!(t, "    landmarks promoted     {promoted:>8}")?;
     let mut scan_ms: Vec<f64> = out.scans.iter().map(|s| s.processing_s * 1e3).collect();
     scan_ms.sort_by(f64::total_cmp);
     let median_scan_ms = scan_ms.get(scan_ms.len() / 2).copied().unwrap_or(0.0);

@@ -16,24 +16,24 @@ pub fn scans_plot(inputs: &PlotInputs) -> Plot {
             y_label: "points [-]".into(),
             series: vec![
                 line("points in", C_Z, &|s| s.points_in as f64),
-                line("RANSAC inliers", C_4, &|s| s.ransac_inliers as f64),
+                line("RANSAC inliers", C_4, &|s| s.value("ransac_inliers").unwrap_or(0.0)),
             ],
             ..Panel::default()
         },
         Panel {
             y_label: "accepted updates [-]".into(),
-            series: vec![
-                line("Doppler", AXES[0], &|s| s.doppler.accepted as f64),
-                line("trail", AXES[1], &|s| s.trail.accepted as f64),
-                line("landmark", C_5, &|s| s.landmark.accepted as f64),
-            ],
+            series: stage_names(&scans)
+                .into_iter()
+                .zip(AXES.into_iter().chain([C_5, C_X, C_Y]).cycle())
+                .map(|(name, color)| line(name, color, &|s| s.updates(name).accepted as f64))
+                .collect(),
             ..Panel::default()
         },
         Panel {
             y_label: "count [-]".into(),
             series: vec![
-                line("landmarks in state", C_X, &|s| s.landmarks as f64),
-                line("active trails", C_Y, &|s| s.active_trails as f64),
+                line("landmarks in state", C_X, &|s| s.value("landmarks").unwrap_or(0.0)),
+                line("active trails", C_Y, &|s| s.value("active_trails").unwrap_or(0.0)),
             ],
             ..Panel::default()
         },
@@ -45,4 +45,9 @@ pub fn scans_plot(inputs: &PlotInputs) -> Plot {
     ];
     let title = "Per-scan statistics";
     Plot::new("scans.svg", Chart::new(title, "time [s]", panels, (900, 0)))
+}
+
+/// The stages of the first scan, in the order they ran.
+fn stage_names(scans: &[&ScanReport]) -> Vec<&'static str> {
+    scans.first().map_or(Vec::new(), |s| s.stages.iter().map(|st| st.name).collect())
 }

@@ -14,129 +14,133 @@
 //! ```
 //! docs/rio.md describes every step and its configuration.
 
-mod doppler;
+mod queue;
 mod report;
 mod scan;
+mod scan_data;
+pub mod stage;
 
-pub use report::{BudgetSkips, ScanReport, StageTimes, UpdateCounts};
+pub use report::{ScanReport, UpdateCounts};
+pub use scan_data::ScanData;
+pub use stage::{
+    EstimatorBlocks, SampleReport, ScanStage, SensorHandle, SensorStage, StageBase, StageContext, StageReport,
+};
 
 use crate::config::RioConfig;
-use crate::doppler::noise_level::DopplerNoiseLevel;
 use crate::models::{Calibration, RadarExtrinsics};
-use crate::trails::Trails;
-use eskf::{BlockId, CloneFifo, Filter, LandmarkPool, Result, Time};
+use eskf::{CloneFifo, Filter, Result, Time};
 use nalgebra::{DMatrix, Vector3};
-use sensors::imu::{ImuBlocks, ImuInit, ImuInterval, ImuProcessModel, ImuState};
+use queue::Pending;
+use sensors::imu::{ImuBlocks, ImuInit, ImuProcessModel, ImuState};
 use sensors::{Extrinsics, ImuSample, RadarScan};
-use std::collections::VecDeque;
-
-/// Bookkeeping of one persistent landmark.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct LandmarkTrack {
-    /// Index of the scan it was last matched in.
-    pub last_seen: u64,
-    pub hits: usize,
-    /// The association costs (squared Mahalanobis distances) of its latest matches, oldest
-    /// first, at most `[landmarks] consistency_window` of them.
-    pub recent_costs: VecDeque<f64>,
-}
-
-impl LandmarkTrack {
-    /// Records the cost of a match; true if the latest `window` costs sum beyond `limit`
-    /// (the landmark is being matched with something that is not its scatterer).
-    fn matched(&mut self, scan: u64, cost: f64, window: usize, limit: f64) -> bool {
-        self.last_seen = scan;
-        self.hits += 1;
-        if window == 0 {
-            return false;
-        }
-        self.recent_costs.push_back(cost);
-        while self.recent_costs.len() > window {
-            self.recent_costs.pop_front();
-        }
-        self.recent_costs.len() == window && self.recent_costs.iter().sum::<f64>() > limit
-    }
-}
+use stage::ErasedSensorStage;
 
 /// IMU intervals longer than this are reported (the propagation still runs).
 const IMU_GAP_WARNING_S: f64 = 0.05;
 
-/// The estimator: a filter with IMU, calibration, clone and landmark blocks, plus trails.
+/// The estimator: a filter with IMU, calibration and clone blocks, and the stages that
+/// update it (crate::stages has the radar's).
 #[derive(Clone)]
 pub struct RioEstimator {
     config: RioConfig,
     filter: Filter,
-    imu: ImuBlocks,
+    blocks: EstimatorBlocks,
     process: ImuProcessModel,
-    extrinsics: RadarExtrinsics,
     clones: CloneFifo,
-    landmarks: LandmarkPool<LandmarkTrack>,
-    trails: Trails,
+    scan_stages: Vec<Box<dyn ScanStage>>,
+    /// Smoothed wall time of each scan stage, s (the processing budget's look-ahead).
+    stage_costs: Vec<f64>,
+    sensor_stages: Vec<Box<dyn ErasedSensorStage>>,
+    sample_reports: Vec<SampleReport>,
     /// The latest IMU sample the state has been propagated to.
     last_imu: ImuSample,
-    pending: VecDeque<RadarScan>,
+    pending: Pending,
     scan_index: u64,
     warnings: Vec<String>,
-    /// Smoothed wall time of the trail stage, s (the budget's look-ahead).
-    trail_stage_s: f64,
-    /// Scans in a row whose Doppler update failed its gate (`gating.doppler_reset_after`).
-    doppler_rejected_in_a_row: usize,
-    /// The radar's noise as its Doppler residuals show it (doppler::noise_level).
-    noise_level: DopplerNoiseLevel,
-    /// The radar time offset `δt`, when estimated (`[time_offset]`).
-    time_offset: Option<BlockId<f64>>,
 }
 
 impl RioEstimator {
     /// A filter starting at `init` (its time and the IMU sample at that time) with the
-    /// radar extrinsics `extrinsics` (the initial guess when calibration is estimated).
+    /// radar extrinsics `extrinsics` (the initial guess when calibration is estimated),
+    /// running the radar stages `config` asks for (crate::stages::radar_stages).
     pub fn new(config: RioConfig, init: &ImuInit, first_sample: ImuSample, extrinsics: &Extrinsics) -> Result<Self> {
+        let stages = crate::stages::radar_stages(&config);
+        Self::with_stages(config, init, first_sample, extrinsics, stages)
+    }
+
+    /// The same, running `stages` on every scan, in this order.
+    pub fn with_stages(
+        config: RioConfig,
+        init: &ImuInit,
+        first_sample: ImuSample,
+        extrinsics: &Extrinsics,
+        stages: Vec<Box<dyn ScanStage>>,
+    ) -> Result<Self> {
         let mut filter = Filter::new();
-        let imu = ImuBlocks::add_to(&mut filter, init)?;
-        let calibration = if config.calibration.estimate {
-            Calibration::Estimated {
-                translation_sigma: config.calibration.translation_sigma,
-                rotation_sigma: config.calibration.rotation_sigma_deg.to_radians(),
-            }
-        } else {
-            Calibration::Fixed
-        };
-        let extrinsics = RadarExtrinsics::add_to(&mut filter, extrinsics, calibration)?;
-        let clones = CloneFifo::new("clone", &[imu.position.any(), imu.orientation.any()], config.clones.count.max(1));
-        let landmarks = LandmarkPool::new("landmark", config.landmarks.capacity);
-        let process = ImuProcessModel::new(imu, config.imu);
-        if config.consistency.observability_constrained {
-            constrain_gauge(&mut filter, &imu, &init.state)?;
-        }
-        let offset = &config.time_offset;
-        let time_offset = if offset.estimate {
-            Some(filter.add_block("radar time offset", offset.initial_s, &[offset.prior_sigma_s])?)
-        } else {
-            None
-        };
-        let noise_level = DopplerNoiseLevel::new(config.radar.doppler_sigma, config.radar.typical_direction_term());
-        Ok(RioEstimator {
+        let blocks = add_blocks(&mut filter, &config, init, extrinsics)?;
+        let clones = CloneFifo::new(
+            "clone",
+            &[blocks.imu.position.any(), blocks.imu.orientation.any()],
+            config.clones.count.max(1),
+        );
+        let mut est = RioEstimator {
+            process: ImuProcessModel::new(blocks.imu, config.imu),
             config,
             filter,
-            imu,
-            process,
-            extrinsics,
+            blocks,
             clones,
-            landmarks,
-            trails: Trails::default(),
+            scan_stages: Vec::new(),
+            stage_costs: Vec::new(),
+            sensor_stages: Vec::new(),
+            sample_reports: Vec::new(),
             last_imu: ImuSample { t: init.t, ..first_sample },
-            pending: VecDeque::new(),
+            pending: Pending::default(),
             scan_index: 0,
             warnings: Vec::new(),
-            trail_stage_s: 0.0,
-            doppler_rejected_in_a_row: 0,
-            noise_level,
-            time_offset,
-        })
+        };
+        for stage in stages {
+            est.add_scan_stage(stage)?;
+        }
+        Ok(est)
+    }
+
+    /// Appends a stage to those run on every scan (it adds its blocks now).
+    pub fn add_scan_stage(&mut self, mut stage: Box<dyn ScanStage>) -> Result<()> {
+        stage.attach(&mut self.filter, &self.blocks)?;
+        self.scan_stages.push(stage);
+        self.stage_costs.push(0.0);
+        Ok(())
+    }
+
+    /// Registers a stage fed by its own sensor; push its samples with the handle.
+    pub fn add_sensor_stage<S: SensorStage>(&mut self, mut stage: S) -> Result<SensorHandle<S>> {
+        stage.attach(&mut self.filter, &self.blocks)?;
+        self.sensor_stages.push(Box::new(stage));
+        Ok(SensorHandle { index: self.sensor_stages.len() - 1, marker: std::marker::PhantomData })
+    }
+
+    /// The first scan stage of type `T`, to read its state.
+    pub fn scan_stage<T: 'static>(&self) -> Option<&T> {
+        self.scan_stages.iter().find_map(|s| s.as_any().downcast_ref::<T>())
+    }
+
+    /// The first sensor stage of type `T`, to read its state.
+    pub fn sensor_stage<T: 'static>(&self) -> Option<&T> {
+        self.sensor_stages.iter().find_map(|s| s.as_any().downcast_ref::<T>())
+    }
+
+    /// The names of the scan stages, in the order they run.
+    pub fn scan_stage_names(&self) -> Vec<&'static str> {
+        self.scan_stages.iter().map(|s| s.name()).collect()
     }
 
     pub fn config(&self) -> &RioConfig {
         &self.config
+    }
+
+    /// The blocks every stage reads.
+    pub fn blocks(&self) -> &EstimatorBlocks {
+        &self.blocks
     }
 
     /// The time the state refers to.
@@ -151,23 +155,23 @@ impl RioEstimator {
 
     /// The nominal IMU state.
     pub fn imu_state(&self) -> ImuState {
-        self.imu.read(self.filter.state()).expect("the IMU blocks live as long as the estimator")
+        self.blocks.imu.read(self.filter.state()).expect("the IMU blocks live as long as the estimator")
     }
 
     /// The current extrinsics estimate (or the fixed value).
     pub fn extrinsics(&self) -> Extrinsics {
-        self.extrinsics.read(self.filter.state()).expect("the calibration blocks live as long as the estimator")
+        self.blocks.extrinsics.read(self.filter.state()).expect("the calibration blocks live as long as the estimator")
     }
 
     /// The 15 x 15 covariance of the IMU error state [δp, δθ, δv, δb_a, δb_g].
     pub fn imu_covariance(&mut self) -> DMatrix<f64> {
-        self.filter.covariance_of(&self.imu.all()).expect("the IMU blocks are estimated")
+        self.filter.covariance_of(&self.blocks.imu.all()).expect("the IMU blocks are estimated")
     }
 
     /// Standard deviations of the extrinsics (translation m, rotation rad), if estimated.
     pub fn extrinsics_sigmas(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
-        let t = self.filter.sigmas(self.extrinsics.translation).ok()?;
-        let r = self.filter.sigmas(self.extrinsics.rotation).ok()?;
+        let t = self.filter.sigmas(self.blocks.extrinsics.translation).ok()?;
+        let r = self.filter.sigmas(self.blocks.extrinsics.rotation).ok()?;
         Some((Vector3::from_column_slice(&t), Vector3::from_column_slice(&r)))
     }
 
@@ -176,15 +180,9 @@ impl RioEstimator {
         &mut self.filter
     }
 
-    /// The radar noise learnt so far: Doppler σ (m/s) and the ratio of the true angular σ
-    /// to the configured one (docs/rio-models.md, "Radar noise from the data").
-    pub fn learnt_radar_noise(&self) -> (f64, f64) {
-        (self.noise_level.doppler_variance().sqrt(), self.noise_level.direction_scale().sqrt())
-    }
-
     /// The radar time offset `δt`, s: a scan stamped `t` was measured at `t + δt`.
     pub fn radar_time_offset(&self) -> f64 {
-        match self.time_offset {
+        match self.blocks.time_offset {
             Some(id) => *self.filter.state().get(id).expect("the time-offset block lives as long as the estimator"),
             None => self.config.time_offset.initial_s,
         }
@@ -195,71 +193,49 @@ impl RioEstimator {
         scan.t.plus_seconds(self.radar_time_offset())
     }
 
-    pub fn landmark_count(&self) -> usize {
-        self.landmarks.len()
-    }
-
     /// Warnings about the IMU stream (gaps, out-of-order or non-finite samples), drained.
     pub fn take_warnings(&mut self) -> Vec<String> {
         std::mem::take(&mut self.warnings)
     }
 
-    /// Queues a scan; it is processed once the IMU has reached its time. A scan older
-    /// than the state (it arrived after newer IMU samples) is processed at the
-    /// state's time, with a warning in its report.
-    pub fn push_scan(&mut self, scan: RadarScan) {
-        let at = self.pending.iter().position(|s| s.t > scan.t).unwrap_or(self.pending.len());
-        self.pending.insert(at, scan);
+    /// What the sensor stages did with their samples since the last call, drained.
+    pub fn take_sample_reports(&mut self) -> Vec<SampleReport> {
+        std::mem::take(&mut self.sample_reports)
     }
 
-    /// Propagates to `sample` and processes every queued scan up to its time.
-    /// Returns the reports of the scans processed. A sample not after the state's
-    /// time, or with a non-finite reading, is skipped with a warning.
-    pub fn push_imu(&mut self, sample: ImuSample) -> Result<Vec<ScanReport>> {
-        if sample.t <= self.last_imu.t {
-            self.warnings.push(format!("IMU sample at {} is not after {}: skipped", sample.t, self.last_imu.t));
-            return Ok(Vec::new());
-        }
-        if !(sample.accel.iter().chain(sample.gyro.iter()).all(|c| c.is_finite())) {
-            // A driver fault: skip it; the next good sample propagates over the hole.
-            self.warnings.push(format!("IMU sample at {} is non-finite: skipped", sample.t));
-            return Ok(Vec::new());
-        }
-        let mut reports = Vec::new();
-        while let Some(scan) = self.pending.front() {
-            let at = self.measurement_time(scan);
-            if at > sample.t {
-                break;
-            }
-            // From here on the scan's time is its measurement time on the IMU's clock.
-            let scan = RadarScan { t: at, ..self.pending.pop_front().expect("front exists") };
-            let late = scan.t < self.last_imu.t;
-            if !late && scan.t > self.last_imu.t {
-                let at_scan = interpolate(&self.last_imu, &sample, scan.t);
-                self.propagate_to(at_scan)?;
-            }
-            let mut report = self.process_scan(&scan)?;
-            if late {
-                report.warnings.push(format!("late scan at {} processed at {}", scan.t, self.last_imu.t));
-            }
-            reports.push(report);
-        }
-        self.propagate_to(sample)?;
-        Ok(reports)
+    /// Sensor-stage samples processed but not yet drained by [`take_sample_reports`](Self::take_sample_reports).
+    pub fn sample_reports_waiting(&self) -> usize {
+        self.sample_reports.len()
     }
+}
 
-    fn propagate_to(&mut self, sample: ImuSample) -> Result<()> {
-        let dt = sample.t.seconds_since(self.last_imu.t);
-        if dt <= 0.0 {
-            return Ok(());
+/// The IMU, extrinsics and time-offset blocks `config` asks for, added to `filter`.
+fn add_blocks(
+    filter: &mut Filter,
+    config: &RioConfig,
+    init: &ImuInit,
+    extrinsics: &Extrinsics,
+) -> Result<EstimatorBlocks> {
+    let imu = ImuBlocks::add_to(filter, init)?;
+    let calibration = if config.calibration.estimate {
+        Calibration::Estimated {
+            translation_sigma: config.calibration.translation_sigma,
+            rotation_sigma: config.calibration.rotation_sigma_deg.to_radians(),
         }
-        if dt > IMU_GAP_WARNING_S {
-            self.warnings.push(format!("IMU gap of {dt:.3} s before {}", sample.t));
-        }
-        self.filter.propagate(&self.process, &ImuInterval { from: self.last_imu, to: sample })?;
-        self.last_imu = sample;
-        Ok(())
+    } else {
+        Calibration::Fixed
+    };
+    let extrinsics = RadarExtrinsics::add_to(filter, extrinsics, calibration)?;
+    if config.consistency.observability_constrained {
+        constrain_gauge(filter, &imu, &init.state)?;
     }
+    let offset = &config.time_offset;
+    let time_offset = if offset.estimate {
+        Some(filter.add_block("radar time offset", offset.initial_s, &[offset.prior_sigma_s])?)
+    } else {
+        None
+    };
+    Ok(EstimatorBlocks { imu, extrinsics, time_offset })
 }
 
 /// The unobservable directions of radar-inertial odometry (docs/framework.md,
@@ -285,32 +261,8 @@ fn constrain_gauge(filter: &mut Filter, imu: &ImuBlocks, state: &ImuState) -> Re
 }
 
 /// The IMU sample at `t` between `a` and `b`, linearly interpolated.
-fn interpolate(a: &ImuSample, b: &ImuSample, t: Time) -> ImuSample {
+pub(super) fn interpolate(a: &ImuSample, b: &ImuSample, t: Time) -> ImuSample {
     let span = b.t.seconds_since(a.t);
     let s = if span > 0.0 { (t.seconds_since(a.t) / span).clamp(0.0, 1.0) } else { 1.0 };
     ImuSample { t, accel: a.accel.lerp(&b.accel, s), gyro: a.gyro.lerp(&b.gyro, s) }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::LandmarkTrack;
-
-    #[test]
-    fn a_landmark_is_inconsistent_only_when_its_latest_costs_add_up_beyond_the_limit() {
-        let limit = eskf::chi2::quantile(0.99, 15);
-        let mut own = LandmarkTrack::default();
-        // Costs of a landmark matched with its own scatterer average 3 (χ²(3)).
-        for k in 0..20u64 {
-            assert!(!own.matched(k, [1.0, 5.0, 3.0, 2.0, 4.0][k as usize % 5], 5, limit));
-        }
-        assert_eq!((own.hits, own.last_seen, own.recent_costs.len()), (20, 19, 5));
-        // Matched with a neighbour: each cost alone passes the 3-DOF gate (11.3), five in a row do not.
-        let mut neighbour = LandmarkTrack::default();
-        let verdicts: Vec<bool> = (0..5).map(|k| neighbour.matched(k, 8.0, 5, limit)).collect();
-        assert_eq!(verdicts, [false, false, false, false, true]);
-        // Window 0: the test is off.
-        let mut off = LandmarkTrack::default();
-        assert!((0..10).all(|k| !off.matched(k, 100.0, 0, limit)));
-        assert!(off.recent_costs.is_empty());
-    }
 }

@@ -1,6 +1,6 @@
 //! What the estimator did with one radar scan, for logs, plots and counters.
 
-use crate::doppler::unwrap::UnwrapCounts;
+use super::stage::StageReport;
 use crate::preprocess::PointFilterCounts;
 use eskf::Time;
 use serde::Serialize;
@@ -12,78 +12,52 @@ pub struct UpdateCounts {
     pub rejected: usize,
 }
 
-/// Wall time of the stages of one scan, seconds.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
-pub struct StageTimes {
-    /// Preprocessing and cloning.
-    pub preprocess: f64,
-    /// Unwrapping, RANSAC and the Doppler update.
-    pub doppler: f64,
-    /// Landmark prediction, association and update.
-    pub landmarks: f64,
-    /// Trail prediction, association, update and bookkeeping.
-    pub trails: f64,
-    /// Promotion, retirement and the health check.
-    pub bookkeeping: f64,
-}
-
-/// What the processing budget (`[online] scan_budget_ms`) made a scan skip.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
-pub struct BudgetSkips {
-    /// Landmark association and update (the landmarks are kept, not retired).
-    pub landmarks_skipped: bool,
-    /// Trail association, update and bookkeeping (the trails are kept as they were).
-    pub trails_skipped: bool,
-}
-
-/// The record of one radar scan.
+/// The record of one radar scan: the estimator's own part, and each stage's share in
+/// the order the stages ran.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct ScanReport {
     pub t: Time,
     pub points_in: usize,
     pub preprocess: PointFilterCounts,
-    pub unwrap: UnwrapCounts,
-    /// RANSAC inliers (0 when RANSAC failed).
-    pub ransac_inliers: usize,
-    /// The static points the Doppler stage used: RANSAC's consensus re-selected at the
-    /// scan's own noise level (doppler::static_points); 0 when RANSAC failed.
-    pub static_points: usize,
-    /// The spread of the static points' standardised Doppler residuals (1 when the
-    /// working noise level is right; 0 when not measured).
-    pub doppler_scale: f64,
-    /// The bias-compensated Doppler update's gate statistic (squared Mahalanobis distance
-    /// of the 3-vector innovation, χ²(3) if consistent; 0 when there was none).
-    pub doppler_nis: f64,
+    /// Clones in the state after the scan.
+    pub clones: usize,
     /// The radar time offset after this scan, s (`[time_offset]`; the scan's `t` is its
     /// stamp plus the offset it was processed with).
     pub time_offset_s: f64,
-    /// The radar noise learnt after this scan (doppler::noise_level): the Doppler σ, m/s,
-    /// and the true angular σ over the configured one.
-    pub learnt_doppler_sigma: f64,
-    pub learnt_angle_scale: f64,
-    /// Why RANSAC found no ego-velocity, if it did not.
-    pub ransac_failure: Option<String>,
-    pub doppler: UpdateCounts,
-    pub trail: UpdateCounts,
-    pub landmark: UpdateCounts,
-    /// Trails after the scan.
-    pub active_trails: usize,
-    /// Landmarks in the state after the scan.
-    pub landmarks: usize,
-    pub promoted: usize,
-    pub retired: usize,
-    /// Of `retired`: landmarks retired because two detections fell inside their gate
-    /// (`[landmarks] retire_crowded`).
-    pub retired_crowded: usize,
-    /// Of `retired`: landmarks retired because their latest association costs were too high
-    /// for their own scatterer (`[landmarks] consistency_window`).
-    pub retired_inconsistent: usize,
-    pub clones: usize,
-    pub budget: BudgetSkips,
-    /// Wall time spent on the scan, seconds.
+    pub stages: Vec<StageReport>,
+    /// Wall time of preprocessing and cloning, s.
+    pub preprocess_s: f64,
+    /// Wall time of the stages' finishing work and the health check, s.
+    pub bookkeeping_s: f64,
+    /// Wall time spent on the scan, s.
     pub processing_s: f64,
-    /// The same, per stage.
-    pub stages: StageTimes,
-    /// Things the estimator had to skip or repair, in words.
+    /// Things the estimator and its stages had to skip or repair, in words.
     pub warnings: Vec<String>,
+}
+
+impl ScanReport {
+    /// The share of the stage called `name`, if it ran on this scan.
+    pub fn stage(&self, name: &str) -> Option<&StageReport> {
+        self.stages.iter().find(|s| s.name == name)
+    }
+
+    /// The update counts of the stage called `name` (zero if there is none).
+    pub fn updates(&self, name: &str) -> UpdateCounts {
+        self.stage(name).map(|s| s.updates).unwrap_or_default()
+    }
+
+    /// The first stage figure called `key` (docs/rio.md lists the built-in stages').
+    pub fn value(&self, key: &str) -> Option<f64> {
+        self.stages.iter().find_map(|s| s.value(key))
+    }
+
+    /// The note of the stage called `name` (e.g. why RANSAC found no ego-velocity).
+    pub fn note(&self, name: &str) -> Option<&str> {
+        self.stage(name).and_then(|s| s.note.as_deref())
+    }
+
+    /// Whether the processing budget skipped the stage called `name`.
+    pub fn skipped(&self, name: &str) -> bool {
+        self.stage(name).is_some_and(|s| s.skipped)
+    }
 }

@@ -10,6 +10,7 @@
 //! | [`trail_distance`] | range of a past trail point seen from the current pose (eqs. 3, 5) |
 //! | [`landmark_distance`] | range of a persistent landmark (eqs. 4, 6) |
 //! | [`landmark_init`] | a landmark's world position, Jacobians and noise from one detection |
+//! | [`radar_geometry`] | a landmark or past point predicted into the current radar frame, with Jacobians |
 //!
 //! This file holds what they share: the pose handles, the point covariance from
 //! range/azimuth/elevation sigmas, and the guard against degenerate (zero-range) points.
@@ -19,6 +20,7 @@ pub mod ego_velocity;
 pub mod extrinsics;
 pub mod landmark_distance;
 pub mod landmark_init;
+pub mod radar_geometry;
 pub mod trail_distance;
 
 pub use doppler::{DopplerPoint, DopplerVelocity};
@@ -26,6 +28,7 @@ pub use ego_velocity::{direction_covariance, EgoVelocity, EgoVelocityNoise, Time
 pub use extrinsics::{Calibration, RadarExtrinsics};
 pub use landmark_distance::{LandmarkDistance, LandmarkObservation};
 pub use landmark_init::{initialize_landmark, LandmarkInit};
+pub use radar_geometry::{ObservedPoint, PointInRadarFrame, RadarFramePoint, RadarGeometry};
 pub use trail_distance::{TrailDistance, TrailObservation};
 
 use eskf::{BlockId, CloneEntry, FilterError, Result, So3, State};

@@ -1,0 +1,131 @@
+//! The measurements waiting for the IMU to reach their time, and the loop that
+//! propagates to each and hands it to its stages.
+
+use super::stage::{SampleReport, SensorHandle, SensorStage, StageContext, StageReport};
+use super::{interpolate, RioEstimator, ScanReport, IMU_GAP_WARNING_S};
+use eskf::{Result, Time};
+use sensors::imu::ImuInterval;
+use sensors::{ImuSample, RadarScan};
+use std::any::Any;
+use std::collections::VecDeque;
+use std::sync::Arc;
+
+/// A sensor-stage sample in the queue.
+#[derive(Clone)]
+struct QueuedSample {
+    t: Time,
+    stage: usize,
+    sample: Arc<dyn Any + Send + Sync>,
+}
+
+/// Scans (by stamp) and sensor samples (by time), each in time order.
+#[derive(Clone, Default)]
+pub(super) struct Pending {
+    scans: VecDeque<RadarScan>,
+    samples: VecDeque<QueuedSample>,
+}
+
+/// The next measurement due.
+enum Due {
+    Scan(RadarScan),
+    Sample(QueuedSample),
+}
+
+impl RioEstimator {
+    /// Queues a scan; it is processed once the IMU has reached its time. A scan older
+    /// than the state (it arrived after newer IMU samples) is processed at the
+    /// state's time, with a warning in its report.
+    pub fn push_scan(&mut self, scan: RadarScan) {
+        let scans = &mut self.pending.scans;
+        let at = scans.iter().position(|s| s.t > scan.t).unwrap_or(scans.len());
+        scans.insert(at, scan);
+    }
+
+    /// Queues a sample of a sensor stage, taken at `t` on the IMU clock; processed as a
+    /// scan is (a late one at the state's time, with a warning).
+    pub fn push_sample<S: SensorStage>(&mut self, handle: &SensorHandle<S>, t: Time, sample: S::Sample) {
+        let samples = &mut self.pending.samples;
+        let at = samples.iter().position(|s| s.t > t).unwrap_or(samples.len());
+        samples.insert(at, QueuedSample { t, stage: handle.index, sample: Arc::new(sample) });
+    }
+
+    /// Propagates to `sample` and processes every queued measurement up to its time.
+    /// Returns the reports of the scans processed (the sensor stages' go to
+    /// [`take_sample_reports`](Self::take_sample_reports)). A sample not after the state's
+    /// time, or with a non-finite reading, is skipped with a warning.
+    pub fn push_imu(&mut self, sample: ImuSample) -> Result<Vec<ScanReport>> {
+        if sample.t <= self.last_imu.t {
+            self.warnings.push(format!("IMU sample at {} is not after {}: skipped", sample.t, self.last_imu.t));
+            return Ok(Vec::new());
+        }
+        if !(sample.accel.iter().chain(sample.gyro.iter()).all(|c| c.is_finite())) {
+            // A driver fault: skip it; the next good sample propagates over the hole.
+            self.warnings.push(format!("IMU sample at {} is non-finite: skipped", sample.t));
+            return Ok(Vec::new());
+        }
+        let mut reports = Vec::new();
+        while let Some((at, due)) = self.next_due(sample.t) {
+            let late = at < self.last_imu.t;
+            if at > self.last_imu.t {
+                let at_measurement = interpolate(&self.last_imu, &sample, at);
+                self.propagate_to(at_measurement)?;
+            }
+            let now = self.last_imu.t;
+            match due {
+                // From here on the scan's time is its measurement time on the IMU's clock.
+                Due::Scan(scan) => {
+                    let mut report = self.process_scan(&RadarScan { t: at, ..scan })?;
+                    report.warnings.extend(late.then(|| format!("late scan at {at} processed at {now}")));
+                    reports.push(report);
+                }
+                Due::Sample(queued) => {
+                    self.process_sample(&queued, late.then(|| format!("late sample at {at} processed at {now}")))?
+                }
+            }
+        }
+        self.propagate_to(sample)?;
+        Ok(reports)
+    }
+
+    /// The earliest queued measurement due by `until`, with its time on the IMU clock.
+    fn next_due(&mut self, until: Time) -> Option<(Time, Due)> {
+        let scan_at = self.pending.scans.front().map(|s| self.measurement_time(s)).filter(|t| *t <= until);
+        let sample_at = self.pending.samples.front().map(|s| s.t).filter(|t| *t <= until);
+        match (scan_at, sample_at) {
+            (Some(a), b) if b.is_none_or(|b| a <= b) => Some((a, Due::Scan(self.pending.scans.pop_front()?))),
+            (_, Some(b)) => Some((b, Due::Sample(self.pending.samples.pop_front()?))),
+            _ => None,
+        }
+    }
+
+    fn process_sample(&mut self, queued: &QueuedSample, warning: Option<String>) -> Result<()> {
+        let stage = &mut self.sensor_stages[queued.stage];
+        let mut report = StageReport::new(stage.name());
+        report.warnings.extend(warning);
+        let started = std::time::Instant::now();
+        let mut ctx = StageContext {
+            filter: &mut self.filter,
+            blocks: &self.blocks,
+            clones: &self.clones,
+            imu_sample: self.last_imu,
+            scan_index: self.scan_index,
+        };
+        stage.process_any(&mut ctx, queued.sample.as_ref(), &mut report)?;
+        report.seconds = started.elapsed().as_secs_f64();
+        self.sample_reports.push(SampleReport { t: self.last_imu.t, stage: report });
+        Ok(())
+    }
+
+    pub(super) fn propagate_to(&mut self, sample: ImuSample) -> Result<()> {
+        let dt = sample.t.seconds_since(self.last_imu.t);
+        if dt <= 0.0 {
+            return Ok(());
+        }
+        if dt > IMU_GAP_WARNING_S {
+            self.warnings.push(format!("IMU gap of {dt:.3} s before {}", sample.t));
+        }
+        self.filter.propagate(&self.process, &ImuInterval { from: self.last_imu, to: sample })?;
+        self.last_imu = sample;
+        Ok(())
+    }
+}

@@ -1,0 +1,305 @@
+//! The Doppler stage of a scan: unwrap, RANSAC, the static points at the scan's own noise
+//! level, the Doppler update, and what the scan teaches about the radar's noise
+//! (docs/rio.md, "One scan", step 3; docs/rio-models.md, "Radar noise from the data").
+
+use super::counts;
+use crate::config::{DopplerModel, RadarNoiseConfig, RioConfig};
+use crate::doppler::noise_level::{DopplerNoiseLevel, ScanResiduals};
+use crate::doppler::ransac::{estimate_ego_velocity, RansacConfig};
+use crate::doppler::static_points::{clipped_variance, select_static};
+use crate::doppler::unwrap::{unwrap_points, DopplerUnwrapConfig};
+use crate::estimator::{ScanData, ScanStage, StageContext, StageReport, UpdateCounts};
+use crate::models::doppler::radar_velocity;
+use crate::models::{direction_covariance, DopplerVelocity, EgoVelocity, EgoVelocityNoise, TimeShift};
+use eskf::Result;
+use nalgebra::Vector3;
+use sensors::imu::GRAVITY;
+use sensors::RadarPoint;
+
+/// Largest spread of a scan's standardised Doppler residuals, relative to the working
+/// noise level, that is still a static scene. The working level follows the sensor's
+/// (doppler::noise_level) within seconds, so a real scan sits near 1; a chance
+/// consensus of clutter, whose Dopplers are spread over metres per second, far above.
+const MAX_SCATTER_RATIO: f64 = 3.0;
+
+/// What the Doppler stage is configured with (sections of [`RioConfig`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DopplerStageConfig {
+    /// `[updates] doppler`: update the filter (the static points are found either way).
+    pub update: bool,
+    pub model: DopplerModel,
+    pub radar: RadarNoiseConfig,
+    pub unwrap: DopplerUnwrapConfig,
+    pub ransac: RansacConfig,
+    /// `[gating] doppler`.
+    pub gate_probability: f64,
+    /// `[gating] doppler_reset_after`.
+    pub reset_after: usize,
+}
+
+impl DopplerStageConfig {
+    pub fn from_config(config: &RioConfig) -> Self {
+        DopplerStageConfig {
+            update: config.updates.doppler,
+            model: config.updates.doppler_model,
+            radar: config.radar.clone(),
+            unwrap: config.doppler_unwrap.clone(),
+            ransac: config.ransac.clone(),
+            gate_probability: config.gating.doppler,
+            reset_after: config.gating.doppler_reset_after,
+        }
+    }
+}
+
+/// The Doppler stage: finds the scan's static points (every later radar stage matches
+/// those) and updates the filter with their Dopplers.
+#[derive(Clone, Debug)]
+pub struct DopplerStage {
+    config: DopplerStageConfig,
+    /// The radar's noise as its Doppler residuals show it (doppler::noise_level).
+    noise_level: DopplerNoiseLevel,
+    /// Scans in a row whose Doppler update failed its gate (`gating.doppler_reset_after`).
+    rejected_in_a_row: usize,
+}
+
+impl DopplerStage {
+    pub fn new(config: DopplerStageConfig) -> Self {
+        let noise_level = DopplerNoiseLevel::new(config.radar.doppler_sigma, config.radar.typical_direction_term());
+        DopplerStage { config, noise_level, rejected_in_a_row: 0 }
+    }
+
+    /// The radar noise learnt so far: Doppler σ (m/s) and the ratio of the true angular σ
+    /// to the configured one (docs/rio-models.md, "Radar noise from the data").
+    pub fn learnt_noise(&self) -> (f64, f64) {
+        (self.noise_level.doppler_variance().sqrt(), self.noise_level.direction_scale().sqrt())
+    }
+}
+
+impl ScanStage for DopplerStage {
+    fn name(&self) -> &'static str {
+        "doppler"
+    }
+
+    fn process(&mut self, ctx: &mut StageContext, scan: &mut ScanData, report: &mut StageReport) -> Result<()> {
+        for key in ["ransac_inliers", "static_points", "doppler_scale", "doppler_nis"] {
+            report.set(key, 0.0);
+        }
+        scan.points = self.unwrap(ctx, &scan.points, report)?;
+        let seed = match estimate_ego_velocity(&scan.points, &self.config.ransac, ctx.scan_index) {
+            Ok(est) => est.inliers,
+            Err(e) => {
+                report.note = Some(e.to_string());
+                return self.finish_report(report);
+            }
+        };
+        report.set("ransac_inliers", seed.len() as f64);
+        let band = eskf::chi2::quantile_cached(self.config.gate_probability, 1).sqrt();
+        let noise = self.working_noise(clipped_variance(band));
+        let (selected, scale) = self.select_static_points(&scan.points, seed, noise.doppler_sigma, band);
+        report.set("doppler_scale", scale);
+        report.set("static_points", selected.len() as f64);
+        let inliers: Vec<RadarPoint> = selected.iter().map(|&i| scan.points[i]).collect();
+        let candidates = scan.points.len();
+        scan.set_static_points(Some(inliers.clone()));
+        if scale > MAX_SCATTER_RATIO {
+            // No static scene: a chance consensus of clutter. Neither updated nor learnt from.
+            report.updates.rejected = inliers.len();
+            report.warnings.push(format!(
+                "Doppler residuals {scale:.1} times the working noise level: not a static scene, no Doppler update"
+            ));
+        } else if self.config.update {
+            self.update(ctx, &inliers, candidates, &noise, report)?;
+        }
+        self.finish_report(report)
+    }
+}
+
+impl DopplerStage {
+    /// The learnt noise, into the report.
+    fn finish_report(&self, report: &mut StageReport) -> Result<()> {
+        let (sigma, scale) = self.learnt_noise();
+        report.set("learnt_doppler_sigma", sigma);
+        report.set("learnt_angle_scale", scale);
+        Ok(())
+    }
+
+    /// The points with their Dopplers unwrapped against the predicted radar velocity (the
+    /// points as they were when unwrapping is impossible, with a warning).
+    fn unwrap(&self, ctx: &StageContext, points: &[RadarPoint], report: &mut StageReport) -> Result<Vec<RadarPoint>> {
+        let (imu, state) = (&ctx.blocks.imu, ctx.filter.state());
+        let v_r = radar_velocity(
+            state,
+            imu.velocity,
+            imu.orientation,
+            imu.gyro_bias,
+            &ctx.blocks.extrinsics,
+            &ctx.imu_sample.gyro,
+        )?;
+        Ok(match unwrap_points(points, &v_r, &self.config.unwrap) {
+            Ok(u) => {
+                report.set("unwrap_realiased", u.counts.realiased as f64);
+                u.points
+            }
+            Err(e) => {
+                report.warnings.push(format!("Doppler unwrapping skipped: {e}"));
+                points.to_vec()
+            }
+        })
+    }
+
+    /// RANSAC's consensus `seed` re-selected at the scan's noise level
+    /// (doppler::static_points), and the scale of its residuals (1 when not measured).
+    /// The selection's shape is the configured one: the scan's own scale sets its width.
+    /// (Shaped by the learnt level, a high estimate widens the band, the band admits
+    /// clutter, and the clutter raises the estimate: it ran to its cap.)
+    fn select_static_points(
+        &self,
+        points: &[RadarPoint],
+        seed: Vec<usize>,
+        doppler_sigma: f64,
+        band: f64,
+    ) -> (Vec<usize>, f64) {
+        let configured = self.config.radar.point_noise();
+        let spread = |p: &RadarPoint, v: &Vector3<f64>| {
+            let c =
+                direction_covariance(&p.position, &configured).map_or(f64::NAN, |s| (v.transpose() * s * v)[(0, 0)]);
+            (doppler_sigma.powi(2) + c).sqrt()
+        };
+        match select_static(points, &seed, &spread, band, self.config.ransac.min_inliers) {
+            Some(s) => (s.indices, s.scale),
+            None => (seed, 1.0),
+        }
+    }
+
+    /// The radar noise the Doppler update weighs points with: the learnt level, never
+    /// below the configured one (a floor: a sensor cleaner than configured is weighted as
+    /// configured, which costs nothing in bias), with the learnt direction noise for the
+    /// attenuation and `kept_variance` of the selection's clip.
+    fn working_noise(&self, kept_variance: f64) -> EgoVelocityNoise {
+        let learnt = &self.noise_level;
+        let kappa = learnt.direction_scale();
+        let working_kappa = kappa.max(1.0);
+        EgoVelocityNoise {
+            doppler_sigma: learnt.doppler_variance().sqrt().max(self.config.radar.doppler_sigma),
+            point_noise: self.config.radar.point_noise().with_angles_scaled(working_kappa.sqrt()),
+            direction_scale: kappa / working_kappa,
+            kept_variance,
+        }
+    }
+
+    /// The Doppler update of the static points `inliers` (of `candidates` points) in the
+    /// configured form.
+    fn update(
+        &mut self,
+        ctx: &mut StageContext,
+        inliers: &[RadarPoint],
+        candidates: usize,
+        noise: &EgoVelocityNoise,
+        report: &mut StageReport,
+    ) -> Result<()> {
+        match self.config.model {
+            DopplerModel::PerPoint => {
+                let (gyro, sigma) = (ctx.imu_sample.gyro, self.config.radar.doppler_sigma);
+                let mut model = DopplerVelocity::new(&ctx.blocks.imu, ctx.blocks.extrinsics, gyro, inliers, sigma)?;
+                model.probability = self.config.gate_probability;
+                model.point_noise = Some(self.config.radar.point_noise());
+                report.updates = counts(&ctx.filter.update(&model)?);
+                Ok(())
+            }
+            DopplerModel::BiasCompensated => self.compensated_update(ctx, inliers, candidates, noise, report),
+        }
+    }
+
+    /// The bias-compensated Doppler update (models::EgoVelocity), then the scan's
+    /// residuals into the noise level, then the reset rule of `gating.doppler_reset_after`.
+    fn compensated_update(
+        &mut self,
+        ctx: &mut StageContext,
+        inliers: &[RadarPoint],
+        candidates: usize,
+        noise: &EgoVelocityNoise,
+        report: &mut StageReport,
+    ) -> Result<()> {
+        let (blocks, state, gyro) = (ctx.blocks, ctx.filter.state(), ctx.imu_sample.gyro);
+        let mut model = match EgoVelocity::from_points_with(state, &blocks.imu, blocks.extrinsics, gyro, inliers, noise)
+        {
+            Ok(m) => m,
+            Err(e) => {
+                report.warnings.push(format!("no Doppler update: {e}"));
+                return Ok(());
+            }
+        };
+        model.probability = self.config.gate_probability;
+        model.time_offset = time_shift(ctx)?;
+        // Every static scene teaches the noise level, whether or not the filter agrees with
+        // it: its residuals are about its own fit, and learning only from accepted scans
+        // would keep the scans whose attenuation the current level under-models out.
+        self.learn_noise(inliers, &model, noise.kept_variance);
+        let update = ctx.filter.update(&model)?;
+        report.set("doppler_nis", update.groups.first().map_or(0.0, |g| g.statistic));
+        let mut whole = counts(&update);
+        // Only a scan most of whose points agree on one velocity counts against the filter:
+        // a scan of clutter is rejected on its own merits.
+        let credible = inliers.len() >= 6 && 2 * inliers.len() >= candidates;
+        if whole.accepted > 0 {
+            self.rejected_in_a_row = 0;
+        } else if credible {
+            self.rejected_in_a_row += 1;
+        }
+        if self.config.reset_after > 0 && self.rejected_in_a_row >= self.config.reset_after {
+            whole = self.reset_velocity(ctx, &model, report)?;
+        }
+        report.updates =
+            UpdateCounts { accepted: whole.accepted * inliers.len(), rejected: whole.rejected * inliers.len() };
+        Ok(())
+    }
+
+    /// The velocity changed in a way the IMU model missed: widen its covariance by the
+    /// innovation (twice its size, in every direction) and take the scan.
+    fn reset_velocity(
+        &mut self,
+        ctx: &mut StageContext,
+        model: &EgoVelocity,
+        report: &mut StageReport,
+    ) -> Result<UpdateCounts> {
+        let residual = eskf::MeasurementModel::linearize(model, ctx.filter.state())?.residual;
+        let size = residual.iter().map(|r| r * r).sum::<f64>().sqrt();
+        let widen = nalgebra::DMatrix::<f64>::identity(3, 3) * (2.0 * size).powi(2);
+        ctx.filter.add_noise(ctx.blocks.imu.velocity, &widen)?;
+        let whole = counts(&ctx.filter.update(model)?);
+        report.warnings.push(format!(
+            "{} Doppler updates in a row failed the gate: velocity covariance widened by ({:.2} m/s)² and the scan {}",
+            self.rejected_in_a_row,
+            2.0 * size,
+            if whole.accepted > 0 { "taken" } else { "still rejected" }
+        ));
+        self.rejected_in_a_row = 0;
+        Ok(whole)
+    }
+
+    /// Adds the scan's residuals about its compensated velocity to the noise level
+    /// (doppler::noise_level), the direction terms at the configured angular noise.
+    fn learn_noise(&mut self, inliers: &[RadarPoint], model: &EgoVelocity, kept_variance: f64) {
+        let v = model.compensated().unwrap_or(model.measured);
+        if let Some(scan) = ScanResiduals::of(inliers, &v, &self.config.radar.point_noise(), kept_variance) {
+            self.noise_level.observe(&scan);
+        }
+    }
+}
+
+/// How the radar velocity moves with the time offset at this scan (models::TimeShift):
+/// `dv_R/dt = R_IRᵀ (f − b_a + R_WIᵀ g − ω × R_WIᵀ v)`, the body-frame acceleration of
+/// the IMU seen in the radar frame (the lever arm's `ω̇ × t_IR` is left out: the gyro
+/// does not measure `ω̇`).
+fn time_shift(ctx: &StageContext) -> Result<Option<TimeShift>> {
+    let Some(block) = ctx.blocks.time_offset else { return Ok(None) };
+    let state = ctx.filter.state();
+    let imu = ctx.blocks.imu.read(state)?;
+    let rotation = ctx.blocks.extrinsics.read(state)?.rotation;
+    let (sample, omega) = (&ctx.imu_sample, ctx.imu_sample.gyro - imu.b_g);
+    let body_velocity = imu.q.inverse_transform_vector(&imu.v);
+    let body_acceleration =
+        sample.accel - imu.b_a + imu.q.inverse_transform_vector(&GRAVITY) - omega.cross(&body_velocity);
+    let rate = rotation.inverse_transform_vector(&body_acceleration);
+    Ok(Some(TimeShift { block, processed_at: *state.get(block)?, rate }))
+}

@@ -1,0 +1,67 @@
+//! The estimator's stages (crate::estimator::stage): the radar's, one per file, and
+//! what they share.
+//!
+//! | file | stage |
+//! |---|---|
+//! | [`doppler`] | unwrap, RANSAC, static points, the Doppler update, the learnt radar noise |
+//! | [`landmarks`] | persistent landmarks: predict, associate, range update, promote, retire |
+//! | [`trails`] | points tracked across scans: predict, associate, range update, grow |
+
+pub mod doppler;
+pub mod landmarks;
+pub mod trails;
+
+pub use doppler::{DopplerStage, DopplerStageConfig};
+pub use landmarks::{LandmarkStage, LandmarkStageConfig, LandmarkTrack};
+pub use trails::{TrailStage, TrailStageConfig};
+
+use crate::config::RioConfig;
+use crate::estimator::{ScanStage, UpdateCounts};
+use crate::matching::associate::UncertainPoint;
+use crate::models::PointNoise;
+use eskf::{Result, UpdateReport};
+use nalgebra::Matrix3;
+use sensors::RadarPoint;
+
+/// The radar stages `config` asks for, in the order they run: Doppler (finds the static
+/// points), landmarks (take their detections first), trails (the rest).
+pub fn radar_stages(config: &RioConfig) -> Vec<Box<dyn ScanStage>> {
+    vec![
+        Box::new(DopplerStage::new(DopplerStageConfig::from_config(config))),
+        Box::new(LandmarkStage::new(LandmarkStageConfig::from_config(config))),
+        Box::new(TrailStage::new(TrailStageConfig::from_config(config))),
+    ]
+}
+
+/// How predicted points are matched with detections (`[trails]`; docs/rio.md, "Matching").
+#[derive(Clone, Debug, PartialEq)]
+pub struct Matching {
+    /// The χ²(3) quantile of the association gate.
+    pub gate: f64,
+    /// Isotropic covariance added for the predicted pose's uncertainty, m².
+    pub prediction_covariance: Matrix3<f64>,
+    pub ambiguity_margin: f64,
+}
+
+impl Matching {
+    pub fn from_config(config: &RioConfig) -> Self {
+        Matching {
+            gate: eskf::chi2::quantile_cached(config.trails.gate_probability, 3),
+            prediction_covariance: Matrix3::identity() * config.trails.prediction_sigma.powi(2),
+            ambiguity_margin: config.trails.ambiguity_margin,
+        }
+    }
+}
+
+/// Detections with their position covariance, for association.
+pub fn detection_uncertainty(points: &[RadarPoint], noise: &PointNoise) -> Result<Vec<UncertainPoint>> {
+    points
+        .iter()
+        .map(|d| Ok(UncertainPoint { point: d.position, covariance: noise.covariance(&d.position)? }))
+        .collect()
+}
+
+/// A filter update's accepted and rejected gating groups.
+pub fn counts(r: &UpdateReport) -> UpdateCounts {
+    UpdateCounts { accepted: r.accepted_groups(), rejected: r.rejected_groups() }
+}
