@@ -5,6 +5,7 @@ use crate::doppler::ransac::RansacConfig;
 use crate::doppler::unwrap::DopplerUnwrapConfig;
 use crate::models::{PointNoise, SphericalSigmas};
 use crate::preprocess::PointFilterConfig;
+use crate::stages::ZeroVelocityConfig;
 use sensors::imu::ImuNoise;
 use serde::{Deserialize, Serialize};
 
@@ -28,6 +29,7 @@ pub struct RioConfig {
     pub consistency: ConsistencyConfig,
     pub updates: UpdateSwitches,
     pub online: OnlineConfig,
+    pub zero_velocity: ZeroVelocityConfig,
 }
 
 impl Default for RioConfig {
@@ -47,6 +49,7 @@ impl Default for RioConfig {
             consistency: ConsistencyConfig::default(),
             updates: UpdateSwitches::default(),
             online: OnlineConfig::default(),
+            zero_velocity: ZeroVelocityConfig::default(),
         }
     }
 }

@@ -54,6 +54,8 @@ pub struct RioEstimator {
     sample_reports: Vec<SampleReport>,
     /// The latest IMU sample the state has been propagated to.
     last_imu: ImuSample,
+    /// The IMU samples since the previous scan (StageContext::recent_imu).
+    recent_imu: Vec<ImuSample>,
     pending: Pending,
     scan_index: u64,
     warnings: Vec<String>,
@@ -94,6 +96,7 @@ impl RioEstimator {
             sensor_stages: Vec::new(),
             sample_reports: Vec::new(),
             last_imu: ImuSample { t: init.t, ..first_sample },
+            recent_imu: Vec::new(),
             pending: Pending::default(),
             scan_index: 0,
             warnings: Vec::new(),

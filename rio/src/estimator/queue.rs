@@ -10,6 +10,9 @@ use std::any::Any;
 use std::collections::VecDeque;
 use std::sync::Arc;
 
+/// Most IMU samples kept between two scans (10 s at 400 Hz).
+const MAX_RECENT_IMU: usize = 4096;
+
 /// A sensor-stage sample in the queue.
 #[derive(Clone)]
 struct QueuedSample {
@@ -108,6 +111,7 @@ impl RioEstimator {
             blocks: &self.blocks,
             clones: &self.clones,
             imu_sample: self.last_imu,
+            recent_imu: &self.recent_imu,
             scan_index: self.scan_index,
         };
         stage.process_any(&mut ctx, queued.sample.as_ref(), &mut report)?;
@@ -126,6 +130,11 @@ impl RioEstimator {
         }
         self.filter.propagate(&self.process, &ImuInterval { from: self.last_imu, to: sample })?;
         self.last_imu = sample;
+        if self.recent_imu.len() >= MAX_RECENT_IMU {
+            // No scan for a long while: keep the newest half.
+            self.recent_imu.drain(..MAX_RECENT_IMU / 2);
+        }
+        self.recent_imu.push(sample);
         Ok(())
     }
 }

@@ -37,6 +37,7 @@ impl RioEstimator {
             report.warnings.append(&mut stage.warnings);
         }
         self.check_health(&mut report)?;
+        self.recent_imu.clear();
         report.bookkeeping_s = lap.elapsed().as_secs_f64();
         report.processing_s = started.elapsed().as_secs_f64();
         Ok(report)
@@ -63,6 +64,7 @@ impl RioEstimator {
                     blocks: &self.blocks,
                     clones: &self.clones,
                     imu_sample: self.last_imu,
+                    recent_imu: &self.recent_imu,
                     scan_index: self.scan_index,
                 };
                 stage.process(&mut ctx, data, &mut report)?;
@@ -83,6 +85,7 @@ impl RioEstimator {
                 blocks: &self.blocks,
                 clones: &self.clones,
                 imu_sample: self.last_imu,
+                recent_imu: &self.recent_imu,
                 scan_index: self.scan_index,
             };
             stage.finish(&mut ctx, data, report)?;

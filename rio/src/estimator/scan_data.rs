@@ -15,6 +15,9 @@ pub struct ScanData {
     pub points: Vec<RadarPoint>,
     /// The points the Doppler stage found static (None: it found no ego-velocity).
     pub static_points: Option<Vec<RadarPoint>>,
+    /// The Doppler noise σ the radar's static points show, as the Doppler stage has
+    /// learnt it (not floored at the configured σ), m/s; None before it ran.
+    pub learnt_doppler_sigma: Option<f64>,
     /// Per detection ([`ScanData::detections`]): claimed by a matching stage already.
     pub taken: Vec<bool>,
     /// Sequence number of the current scan's clone.

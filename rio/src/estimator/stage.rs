@@ -40,6 +40,8 @@ pub struct StageContext<'a> {
     pub clones: &'a CloneFifo,
     /// The IMU sample at the state's time (its gyro reading gives the lever-arm velocity).
     pub imu_sample: ImuSample,
+    /// The IMU samples since the previous scan, oldest first, up to `imu_sample`.
+    pub recent_imu: &'a [ImuSample],
     /// Radar scans processed so far, the current one included.
     pub scan_index: u64,
 }

@@ -95,6 +95,7 @@ impl ScanStage for DopplerStage {
         report.set("ransac_inliers", seed.len() as f64);
         let band = eskf::chi2::quantile_cached(self.config.gate_probability, 1).sqrt();
         let noise = self.working_noise(clipped_variance(band));
+        scan.learnt_doppler_sigma = Some(self.learnt_noise().0);
         let (selected, scale) = self.select_static_points(&scan.points, seed, noise.doppler_sigma, band);
         report.set("doppler_scale", scale);
         report.set("static_points", selected.len() as f64);

@@ -6,14 +6,17 @@
 //! | [`doppler`] | unwrap, RANSAC, static points, the Doppler update, the learnt radar noise |
 //! | [`landmarks`] | persistent landmarks: predict, associate, range update, promote, retire |
 //! | [`trails`] | points tracked across scans: predict, associate, range update, grow |
+//! | [`zero_velocity`] | a zero-velocity update when the scan's Dopplers say the radar rests |
 
 pub mod doppler;
 pub mod landmarks;
 pub mod trails;
+pub mod zero_velocity;
 
 pub use doppler::{DopplerStage, DopplerStageConfig};
 pub use landmarks::{LandmarkStage, LandmarkStageConfig, LandmarkTrack};
 pub use trails::{TrailStage, TrailStageConfig};
+pub use zero_velocity::{ZeroVelocityConfig, ZeroVelocityStage};
 
 use crate::config::RioConfig;
 use crate::estimator::{ScanStage, UpdateCounts};
@@ -24,13 +27,17 @@ use nalgebra::Matrix3;
 use sensors::RadarPoint;
 
 /// The radar stages `config` asks for, in the order they run: Doppler (finds the static
-/// points), landmarks (take their detections first), trails (the rest).
+/// points), zero velocity (when they are still), landmarks (take their detections
+/// first), trails (the rest).
 pub fn radar_stages(config: &RioConfig) -> Vec<Box<dyn ScanStage>> {
-    vec![
-        Box::new(DopplerStage::new(DopplerStageConfig::from_config(config))),
-        Box::new(LandmarkStage::new(LandmarkStageConfig::from_config(config))),
-        Box::new(TrailStage::new(TrailStageConfig::from_config(config))),
-    ]
+    let mut stages: Vec<Box<dyn ScanStage>> =
+        vec![Box::new(DopplerStage::new(DopplerStageConfig::from_config(config)))];
+    if config.zero_velocity.enabled {
+        stages.push(Box::new(ZeroVelocityStage::new(config.zero_velocity.clone())));
+    }
+    stages.push(Box::new(LandmarkStage::new(LandmarkStageConfig::from_config(config))));
+    stages.push(Box::new(TrailStage::new(TrailStageConfig::from_config(config))));
+    stages
 }
 
 /// How predicted points are matched with detections (`[trails]`; docs/rio.md, "Matching").
