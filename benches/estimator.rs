@@ -65,7 +65,7 @@ fn prepare(sim: &Simulation, config: &RioConfig) -> Prepared {
         .iter()
         .map_while(|r| match r {
             Record::Imu(s) => Some(Some(*s)),
-            Record::GroundTruth(_) => Some(None),
+            Record::GroundTruth(_) | Record::Baro(_) => Some(None),
             Record::Radar(_) => None,
         })
         .flatten()

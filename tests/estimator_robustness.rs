@@ -113,7 +113,7 @@ fn drive(sim: &Simulation, records: &[Record]) -> Outcome {
                 }
             }
             Record::Radar(scan) => est.push_scan(scan.clone()),
-            Record::GroundTruth(_) => {}
+            Record::GroundTruth(_) | Record::Baro(_) => {}
         }
     }
     let last = sim.ground_truth.last().unwrap();

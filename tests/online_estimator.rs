@@ -86,7 +86,8 @@ fn deliver_late(records: &[Record], max_delay_s: f64) -> Vec<Record> {
                 }
                 out.push(r.clone());
             }
-            Record::GroundTruth(_) => {}
+            // The estimator reads neither (the barometer stage is not part of it yet).
+            Record::GroundTruth(_) | Record::Baro(_) => {}
         }
     }
     out.extend(scans.into_iter().map(|(_, s)| Record::Radar(s)));

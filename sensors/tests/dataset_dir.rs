@@ -39,6 +39,7 @@ fn round_trip_is_identical() {
     assert_eq!(rd.extrinsics(), Some(sensors::Extrinsics::identity()));
     let rep = rd.report();
     assert_eq!((rep.imu_samples, rep.radar_scans, rep.radar_points, rep.ground_truth_poses), (200, 10, 50, 50));
+    assert_eq!(rep.baro_samples, 50);
     assert!(rep.warnings.is_empty(), "{:?}", rep.warnings);
 }
 
@@ -93,6 +94,7 @@ fn reads_third_party_flight_a() {
                 last_scan = Some(s.t);
             }
             Record::GroundTruth(_) => gt += 1,
+            Record::Baro(_) => panic!("flight-a has no baro.csv"),
         }
     }
     // Counted independently from the files: lines minus headers; distinct radar t values.
@@ -213,4 +215,89 @@ fn bad_calibration_and_tum_are_errors() {
     let e = first_error(open(d.path()));
     assert!(e.path.ends_with("groundtruth.tum"));
     assert_eq!(e.location, Location::Line(3));
+}
+
+/// A directory with a baro.csv and no IMU or radar rows.
+fn dir_with_baro(baro: &str) -> tempfile::TempDir {
+    let d = dir_with("t,ax,ay,az,wx,wy,wz\n", "t,x,y,z,doppler\n");
+    fs::write(d.path().join("baro.csv"), baro).unwrap();
+    d
+}
+
+#[test]
+fn baro_csv_is_merged_in_time_order() {
+    let d =
+        dir_with("t,ax,ay,az,wx,wy,wz\n1.00,0,0,9.8,0,0,0\n1.04,0,0,9.8,0,0,0\n", "t,x,y,z,doppler\n1.03,1,0,0,0\n");
+    fs::write(d.path().join("baro.csv"), "t,pressure\n1.01,101325.5\n1.03,101325.25\n1.05,101324\n").unwrap();
+    let mut rd = open(d.path());
+    let r = collect(&mut rd);
+    let kinds: Vec<&str> = r
+        .iter()
+        .map(|r| match r {
+            Record::Imu(_) => "imu",
+            Record::Radar(_) => "radar",
+            Record::Baro(_) => "baro",
+            Record::GroundTruth(_) => "gt",
+        })
+        .collect();
+    // At equal times radar comes before the barometer.
+    assert_eq!(kinds, ["imu", "baro", "radar", "baro", "imu", "baro"]);
+    let Record::Baro(b) = &r[1] else { panic!() };
+    assert_eq!((b.t, b.pressure_pa), (Time(1_010_000_000), 101325.5));
+    assert_eq!(rd.report().baro_samples, 3);
+}
+
+#[test]
+fn baro_csv_is_optional() {
+    let d = dir_with("t,ax,ay,az,wx,wy,wz\n1,0,0,9.8,0,0,0\n", "t,x,y,z,doppler\n");
+    assert_eq!(collect(open(d.path())).len(), 1);
+}
+
+#[test]
+fn bad_baro_rows_name_file_line_and_column() {
+    let cases = [
+        ("t,pressure\n1.0,101325\n1.1,nan\n", 3, "column `pressure`: value nan is not finite"),
+        ("t,pressure\n1.0,101325\n1.1,inf\n", 3, "pressure"),
+        ("t,pressure\n1.0,0\n", 2, "column `pressure`: value 0 is not positive"),
+        ("t,pressure\n1.0,-5.5\n", 2, "not positive"),
+        ("t,pressure\n1.0,101325\n1.1,hPa\n", 3, "cannot parse `hPa`"),
+        ("t,pressure\n1.0,101325\n1.1,101325\n1.05,101325\n", 4, "column `t`: time 1.050000000 is before"),
+        ("t,pressure\n1.0,101325\n1.1\n", 3, "row has 1 fields"),
+    ];
+    for (text, line, what) in cases {
+        let e = first_error(open(dir_with_baro(text).path()));
+        assert!(e.path.ends_with("baro.csv"), "{e}");
+        assert_eq!(e.location, Location::Line(line), "{text}: {e}");
+        assert!(e.to_string().contains(what), "{text}: {e}");
+    }
+    let e = DatasetReader::open(dir_with_baro("t,p\n").path(), &DatasetReadOptions::default()).err().unwrap();
+    assert!(e.to_string().contains("baro.csv: line 1: missing column `pressure`"), "{e}");
+}
+
+#[test]
+fn reads_the_barometer_of_flight_b() {
+    let Some(dir) = flight("flight-b") else { return };
+    let mut rd = open(&dir);
+    let baro: Vec<sensors::BaroSample> =
+        (&mut rd).map(|r| r.unwrap()).filter_map(|r| if let Record::Baro(b) = r { Some(b) } else { None }).collect();
+    let lines = fs::read_to_string(dir.join("baro.csv")).unwrap().lines().count();
+    assert_eq!(baro.len(), lines - 1);
+    assert_eq!(baro[0].t, Time(1_700_000_000_000_000_000));
+    assert_eq!(baro[0].pressure_pa, 101323.349);
+    assert!(baro.iter().all(|b| (90_000.0..110_000.0).contains(&b.pressure_pa)));
+}
+
+#[test]
+fn baro_round_trip_through_the_writer() {
+    let d = tempfile::tempdir().unwrap();
+    let recs = sample_records();
+    write_dir(d.path(), &recs);
+    let text = fs::read_to_string(d.path().join("baro.csv")).unwrap();
+    assert!(text.starts_with("t,pressure\n1700000000.002000000,"), "{}", &text[..60]);
+    // A directory written without barometer records has no baro.csv.
+    let e = tempfile::tempdir().unwrap();
+    let no_baro: Vec<Record> = recs.into_iter().filter(|r| !matches!(r, Record::Baro(_))).collect();
+    write_dir(e.path(), &no_baro);
+    assert!(!e.path().join("baro.csv").exists());
+    assert_same(&collect(open(e.path())), &no_baro);
 }

@@ -74,8 +74,8 @@ fn bag_is_readable_by_the_rosbag_crate() {
             _ => {}
         }
     }
-    assert_eq!(msgs, 200 + 10 + 50);
-    assert!(conns >= 3 && index_conns == 3 && chunk_infos >= 1);
+    assert_eq!(msgs, 200 + 10 + 50 + 50);
+    assert!(conns >= 4 && index_conns == 4 && chunk_infos >= 1);
 }
 
 fn ti_options() -> RosWriteOptions {
@@ -95,8 +95,13 @@ fn ti_driver_quirks_zero_stamps_trigger_and_frame() {
     let (bag, mc) = (d.path().join("ti.bag"), d.path().join("ti.mcap"));
     write_bag(&bag, &recs, &ti_options());
     write_mcap(&mc, &recs, &ti_options());
-    let ro = RosReadOptions { radar_frame: RadarFrame::XRightYForwardZUp, ..Default::default() };
-    // Auto: zero stamps and a trigger topic -> trigger times, reported.
+    // Our writer stamps each trigger with its own scan's time (not the driver's one-frame lag).
+    let ro = RosReadOptions {
+        radar_frame: RadarFrame::XRightYForwardZUp,
+        trigger_frame: TriggerFrame::Latest,
+        ..Default::default()
+    };
+    // Auto stamp source: zero stamps and a trigger topic -> trigger times, reported.
     let mut r = Ros1BagReader::open(&bag, &ro).unwrap();
     assert_same(&collect(&mut r), &recs);
     assert!(r
@@ -106,6 +111,31 @@ fn ti_driver_quirks_zero_stamps_trigger_and_frame() {
         .any(|w| matches!(w, Warning::StampSourceChosen { source, .. } if source == "Trigger")));
     let mut m = McapReader::open(&mc, &ro).unwrap();
     assert_same(&collect(&mut m), &recs);
+    // The auto trigger frame sees the ti_mmwave_rospkg signature: each cloud takes the trigger
+    // before the latest, the first (with no such trigger) is skipped, and the choice is reported.
+    for reader in [
+        Box::new(
+            Ros1BagReader::open(&bag, &RosReadOptions { trigger_frame: TriggerFrame::Auto, ..ro.clone() }).unwrap(),
+        ) as Box<dyn RecordReader>,
+        Box::new(McapReader::open(&mc, &RosReadOptions { trigger_frame: TriggerFrame::Auto, ..ro.clone() }).unwrap()),
+    ] {
+        let mut reader = reader;
+        let scans = |v: &[Record]| -> Vec<sensors::RadarScan> {
+            v.iter().filter_map(|r| if let Record::Radar(s) = r { Some(s.clone()) } else { None }).collect()
+        };
+        let (got, want) = (scans(&collect(&mut reader)), scans(&recs));
+        assert_eq!(got.len(), want.len() - 1);
+        for (g, w) in got.iter().zip(&want) {
+            assert_eq!(g.t, w.t);
+        }
+        assert_eq!(got[0].points, want[1].points);
+        let rep = reader.report();
+        assert_eq!(rep.scans_without_trigger, 1);
+        assert!(rep
+            .warnings
+            .iter()
+            .any(|w| matches!(w, Warning::TriggerFrameChosen { frame, .. } if frame == "Previous")));
+    }
     // Record time gives the same (the writer records at the scan time).
     let ro2 = RosReadOptions { radar_stamp: StampSource::RecordTime, ..ro.clone() };
     assert_same(&collect(Ros1BagReader::open(&bag, &ro2).unwrap()), &recs);
@@ -404,10 +434,12 @@ fn flight_a_through_bag_and_mcap() {
     write_mcap(&mc, &recs, &o);
     let t_write = t.elapsed();
     let t = std::time::Instant::now();
-    let from_bag = collect(Ros1BagReader::open(&bag, &RosReadOptions::default()).unwrap());
+    // Our writer's triggers carry their own scan's time (no driver lag): the latest trigger.
+    let ro = RosReadOptions { trigger_frame: TriggerFrame::Latest, ..Default::default() };
+    let from_bag = collect(Ros1BagReader::open(&bag, &ro).unwrap());
     let t_bag = t.elapsed();
     let t = std::time::Instant::now();
-    let from_mcap = collect(McapReader::open(&mc, &RosReadOptions::default()).unwrap());
+    let from_mcap = collect(McapReader::open(&mc, &ro).unwrap());
     let t_mcap = t.elapsed();
     assert_same(&from_bag, &rounded);
     assert_same(&from_mcap, &rounded);

@@ -173,6 +173,7 @@ fn rank(r: &Record) -> u8 {
         Record::Imu(_) => 0,
         Record::Radar(_) => 1,
         Record::GroundTruth(_) => 2,
+        Record::Baro(_) => 3,
     }
 }
 

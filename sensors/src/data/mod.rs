@@ -4,11 +4,13 @@
 //! frame, the radar frame is x forward (boresight), y left, z up, and the
 //! world frame is z up with gravity [0, 0, -9.81] m/s^2.
 
+mod baro_sample;
 mod imu_sample;
 mod pose;
 mod radar_scan;
 mod record;
 
+pub use baro_sample::BaroSample;
 pub use imu_sample::ImuSample;
 pub use pose::{Extrinsics, StampedPose};
 pub use radar_scan::{RadarPoint, RadarScan};

@@ -1,4 +1,4 @@
-use super::{ImuSample, RadarScan, StampedPose};
+use super::{BaroSample, ImuSample, RadarScan, StampedPose};
 use eskf::Time;
 
 /// One item of a recording, as every reader yields them: time-ordered.
@@ -8,6 +8,8 @@ pub enum Record {
     Radar(RadarScan),
     /// Ground truth where the recording carries it (a TUM file, a PoseStamped topic).
     GroundTruth(StampedPose),
+    /// Static air pressure from a barometer (baro.csv, sensor_msgs/FluidPressure).
+    Baro(BaroSample),
 }
 
 impl Record {
@@ -16,6 +18,7 @@ impl Record {
             Record::Imu(s) => s.t,
             Record::Radar(s) => s.t,
             Record::GroundTruth(p) => p.t,
+            Record::Baro(b) => b.t,
         }
     }
 }

@@ -1,9 +1,10 @@
-//! The dataset directory reader (imu.csv, radar.csv, optional groundtruth.tum and
-//! calibration.toml), exactly as in dataset-format.md.
+//! The dataset directory reader (imu.csv, radar.csv, optional baro.csv, groundtruth.tum and
+//! calibration.toml), exactly as in dataset-format.md (version 1.1).
 //!
 //! Columns are found by name and unknown ones are ignored. Rows of radar.csv with the same `t`
 //! (consecutive rows) form one scan. NaN or infinite values are errors naming file, line and
-//! column: a text export with them is broken, unlike a driver's NaN points.
+//! column: a text export with them is broken, unlike a driver's NaN points. So are a pressure
+//! that is not positive and a baro.csv row earlier than the one before it.
 
 use super::calibration_toml::read_calibration;
 use super::error::{Location, ReadError, ReadErrorKind};
@@ -12,7 +13,7 @@ use super::ordering::{OrderedOutput, DEFAULT_REORDER_WINDOW_NS};
 use super::report::ReadReport;
 use super::states_csv::csv_kind;
 use super::tum::TumReader;
-use crate::data::{Extrinsics, ImuSample, RadarPoint, RadarScan, Record};
+use crate::data::{BaroSample, Extrinsics, ImuSample, RadarPoint, RadarScan, Record};
 use eskf::Time;
 use nalgebra::Vector3;
 use std::fs::File;
@@ -20,6 +21,7 @@ use std::path::{Path, PathBuf};
 
 pub const IMU_FILE: &str = "imu.csv";
 pub const RADAR_FILE: &str = "radar.csv";
+pub const BARO_FILE: &str = "baro.csv";
 pub const GROUND_TRUTH_FILE: &str = "groundtruth.tum";
 pub const CALIBRATION_FILE: &str = "calibration.toml";
 
@@ -105,6 +107,39 @@ impl Table {
     }
 }
 
+/// baro.csv: `t,pressure`, pressure positive, rows time-ordered.
+struct BaroTable {
+    table: Table,
+    previous: Option<Time>,
+}
+
+impl BaroTable {
+    fn open(path: PathBuf) -> Result<Self, ReadError> {
+        Ok(BaroTable { table: Table::open(path, &["t", "pressure"], &[])?, previous: None })
+    }
+
+    fn next_sample(&mut self) -> Head {
+        let r = self.table.next_row()?;
+        Some(r.and_then(|(line, t, v, _)| {
+            self.check(t, v[0]).map_err(|k| ReadError::new(&self.table.path, Location::Line(line), k))?;
+            self.previous = Some(t);
+            Ok((Record::Baro(BaroSample { t, pressure_pa: v[0] }), Location::Line(line)))
+        }))
+    }
+
+    fn check(&self, t: Time, pressure: f64) -> Result<(), ReadErrorKind> {
+        if pressure <= 0.0 {
+            return Err(ReadErrorKind::NonPositive { column: "pressure".into(), value: pressure });
+        }
+        match self.previous {
+            Some(previous) if t < previous => {
+                Err(ReadErrorKind::RowOutOfOrder { column: "t".into(), time: t, previous })
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
 /// A row: line, time, required values after `t`, optional values.
 type Row = (u64, Time, Vec<f64>, Vec<Option<f64>>);
 
@@ -118,7 +153,8 @@ pub struct DatasetReader {
     /// The first row of the next scan, read ahead to close the current one.
     radar_pending: Option<(u64, Time, RadarPoint)>,
     gt: Option<TumReader>,
-    heads: [Head; 3],
+    baro: Option<BaroTable>,
+    heads: [Head; 4],
     primed: bool,
     extrinsics: Option<Extrinsics>,
     out: OrderedOutput,
@@ -132,6 +168,8 @@ impl DatasetReader {
         }
         let imu = Table::open(dir.join(IMU_FILE), &["t", "ax", "ay", "az", "wx", "wy", "wz"], &[])?;
         let radar = Table::open(dir.join(RADAR_FILE), &["t", "x", "y", "z", "doppler"], &["intensity"])?;
+        let baro_path = dir.join(BARO_FILE);
+        let baro = if baro_path.exists() { Some(BaroTable::open(baro_path)?) } else { None };
         let gt_path = dir.join(GROUND_TRUTH_FILE);
         let gt = if opts.ground_truth && gt_path.exists() { Some(TumReader::open(&gt_path)?) } else { None };
         let cal = dir.join(CALIBRATION_FILE);
@@ -142,7 +180,8 @@ impl DatasetReader {
             radar,
             radar_pending: None,
             gt,
-            heads: [None, None, None],
+            baro,
+            heads: [None, None, None, None],
             primed: false,
             extrinsics,
             out: OrderedOutput::new(opts.reorder_window_ns),
@@ -211,11 +250,16 @@ impl DatasetReader {
         Some(r.map(|p| (Record::GroundTruth(p), Location::Line(line))))
     }
 
+    fn next_baro(&mut self) -> Head {
+        self.baro.as_mut()?.next_sample()
+    }
+
     fn refill(&mut self, i: usize) {
         self.heads[i] = match i {
             0 => self.next_imu(),
             1 => self.next_scan(),
-            _ => self.next_gt(),
+            2 => self.next_gt(),
+            _ => self.next_baro(),
         };
     }
 
@@ -223,7 +267,7 @@ impl DatasetReader {
     fn pull(&mut self) -> Head {
         if !self.primed {
             self.primed = true;
-            (0..3).for_each(|i| self.refill(i));
+            (0..self.heads.len()).for_each(|i| self.refill(i));
         }
         let mut best: Option<(usize, Time)> = None;
         for (i, h) in self.heads.iter().enumerate() {
@@ -249,12 +293,14 @@ impl Iterator for DatasetReader {
     fn next(&mut self) -> Option<Self::Item> {
         let mut out = std::mem::replace(&mut self.out, OrderedOutput::new(0));
         let (imu, radar, gt) = (self.imu.path.clone(), self.radar.path.clone(), self.dir.join(GROUND_TRUTH_FILE));
+        let baro = self.dir.join(BARO_FILE);
         let r = out.next_with(
             |_| self.pull(),
             |rec| match rec {
                 Record::Imu(_) => imu.clone(),
                 Record::Radar(_) => radar.clone(),
                 Record::GroundTruth(_) => gt.clone(),
+                Record::Baro(_) => baro.clone(),
             },
         );
         self.out = out;

@@ -2,10 +2,10 @@
 //! converted to a directory (and its ground truth to TUM for evo).
 
 use super::calibration_toml::write_calibration;
-use super::csv_dataset::{CALIBRATION_FILE, GROUND_TRUTH_FILE, IMU_FILE, RADAR_FILE};
+use super::csv_dataset::{BARO_FILE, CALIBRATION_FILE, GROUND_TRUTH_FILE, IMU_FILE, RADAR_FILE};
 use super::error::{WriteError, WriteErrorKind};
 use super::tum::TumWriter;
-use crate::data::{Extrinsics, Record};
+use crate::data::{BaroSample, Extrinsics, Record};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -17,13 +17,14 @@ pub struct DatasetWriteOptions {
     pub intensity: bool,
 }
 
-/// Writes records into a dataset directory. groundtruth.tum is created with the first
-/// ground-truth record; calibration.toml by [`DatasetWriter::write_extrinsics`].
+/// Writes records into a dataset directory. groundtruth.tum and baro.csv are created with the
+/// first record of their kind; calibration.toml by [`DatasetWriter::write_extrinsics`].
 pub struct DatasetWriter {
     dir: PathBuf,
     imu: BufWriter<File>,
     radar: BufWriter<File>,
     gt: Option<TumWriter>,
+    baro: Option<BufWriter<File>>,
     intensity: bool,
 }
 
@@ -41,7 +42,7 @@ impl DatasetWriter {
         imu.write_all(b"t,ax,ay,az,wx,wy,wz\n").map_err(|e| WriteError::new(dir.join(IMU_FILE), e))?;
         let rh: &[u8] = if opts.intensity { b"t,x,y,z,doppler,intensity\n" } else { b"t,x,y,z,doppler\n" };
         radar.write_all(rh).map_err(|e| WriteError::new(dir.join(RADAR_FILE), e))?;
-        Ok(DatasetWriter { dir, imu, radar, gt: None, intensity: opts.intensity })
+        Ok(DatasetWriter { dir, imu, radar, gt: None, baro: None, intensity: opts.intensity })
     }
 
     pub fn write_extrinsics(&mut self, e: &Extrinsics) -> Result<(), WriteError> {
@@ -77,7 +78,24 @@ impl DatasetWriter {
                 }
                 self.gt.as_mut().expect("created above").write(p)
             }
+            Record::Baro(b) => self.write_baro(b, r),
         }
+    }
+
+    fn write_baro(&mut self, b: &BaroSample, r: &Record) -> Result<(), WriteError> {
+        self.check(BARO_FILE, &[b.pressure_pa], r)?;
+        if b.pressure_pa <= 0.0 {
+            let msg = format!("record at t={} has a pressure of {} Pa, not positive", b.t, b.pressure_pa);
+            return Err(WriteError::invalid(self.dir.join(BARO_FILE), msg));
+        }
+        let path = self.dir.join(BARO_FILE);
+        if self.baro.is_none() {
+            let mut w = create(&path)?;
+            w.write_all(b"t,pressure\n").map_err(|e| WriteError::new(&path, e))?;
+            self.baro = Some(w);
+        }
+        let w = self.baro.as_mut().expect("created above");
+        writeln!(w, "{},{:?}", b.t, b.pressure_pa).map_err(|e| WriteError::new(&path, e))
     }
 
     fn check(&self, file: &str, v: &[f64], r: &Record) -> Result<(), WriteError> {
@@ -95,6 +113,9 @@ impl DatasetWriter {
     pub fn finish(mut self) -> Result<(), WriteError> {
         self.imu.flush().map_err(|e| WriteError::new(self.dir.join(IMU_FILE), e))?;
         self.radar.flush().map_err(|e| WriteError::new(self.dir.join(RADAR_FILE), e))?;
+        if let Some(b) = self.baro.as_mut() {
+            b.flush().map_err(|e| WriteError::new(self.dir.join(BARO_FILE), e))?;
+        }
         if let Some(g) = self.gt.take() {
             g.finish()?;
         }

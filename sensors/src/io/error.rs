@@ -41,6 +41,10 @@ pub enum ReadErrorKind {
     BadNumber { column: String, text: String },
     #[error("column `{column}`: value {value} is not finite")]
     NonFinite { column: String, value: String },
+    #[error("column `{column}`: value {value} is not positive")]
+    NonPositive { column: String, value: f64 },
+    #[error("column `{column}`: time {time} is before the previous row's {previous} (rows must be time-ordered)")]
+    RowOutOfOrder { column: String, time: Time, previous: Time },
     #[error("row has {found} fields, the header has {expected}")]
     RowLength { expected: usize, found: usize },
     #[error("file is truncated: {0}")]

@@ -27,7 +27,7 @@ pub mod ros;
 pub mod ros1_bag;
 
 pub use pointcloud2::{CloudLayout, FieldNames, PointCloud2, PointField};
-pub use ros::{RadarFrame, RosReadOptions, RosWriteOptions, StampSource};
+pub use ros::{RadarFrame, RosReadOptions, RosWriteOptions, StampSource, TriggerFrame};
 pub use ros1_bag::{Ros1BagReader, Ros1BagWriter};
 pub mod mcap;
 pub mod recording;

@@ -5,8 +5,8 @@
 //! later than that, i.e. older than something already released, is an error: the stream cannot
 //! be put right without unbounded buffering. A record with exactly the time of the previous
 //! released record of its stream is a duplicate and is dropped (counted and warned).
-//! Ties between streams release IMU first, then radar, then ground truth, so the same content
-//! read from different containers gives the same stream.
+//! Ties between streams release IMU first, then radar, then ground truth, then barometer, so the
+//! same content read from different containers gives the same stream.
 
 use super::error::ReadErrorKind;
 use super::report::{ReadReport, Warning};
@@ -23,6 +23,7 @@ fn rank(r: &Record) -> u8 {
         Record::Imu(_) => 0,
         Record::Radar(_) => 1,
         Record::GroundTruth(_) => 2,
+        Record::Baro(_) => 3,
     }
 }
 
@@ -31,6 +32,7 @@ pub(crate) fn stream_name(r: &Record) -> &'static str {
         Record::Imu(_) => "IMU",
         Record::Radar(_) => "radar",
         Record::GroundTruth(_) => "ground-truth",
+        Record::Baro(_) => "barometer",
     }
 }
 
@@ -63,7 +65,7 @@ pub struct Reorderer {
     seq: u64,
     newest: Option<Time>,
     last_released: Option<Time>,
-    last_per_stream: [Option<Time>; 3],
+    last_per_stream: [Option<Time>; 4],
 }
 
 impl Reorderer {
@@ -74,7 +76,7 @@ impl Reorderer {
             seq: 0,
             newest: None,
             last_released: None,
-            last_per_stream: [None; 3],
+            last_per_stream: [None; 4],
         }
     }
 
@@ -128,6 +130,7 @@ impl Reorderer {
                     report.radar_points += s.points.len() as u64;
                 }
                 Record::GroundTruth(_) => report.ground_truth_poses += 1,
+                Record::Baro(_) => report.baro_samples += 1,
             }
             return Some(r);
         }

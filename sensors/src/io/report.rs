@@ -21,6 +21,8 @@ pub enum Warning {
     GyroLooksLikeDegrees { time: Time, norm: f64, consecutive: usize },
     /// How scan times were chosen when not given explicitly (e.g. header stamps are zero).
     StampSourceChosen { topic: String, source: String, reason: String },
+    /// Which trigger trigger-timed clouds belong to (`TriggerFrame::Auto`), and why.
+    TriggerFrameChosen { topic: String, frame: String, reason: String },
     /// A point cloud arrived with no new trigger message before it; its record time was used.
     MissingTrigger { topic: String, time: Time },
     /// Anything else worth telling, with where it was seen.
@@ -38,6 +40,7 @@ impl Warning {
             Warning::StampSourceChosen { .. } => 5,
             Warning::MissingTrigger { .. } => 6,
             Warning::Note(_) => 7,
+            Warning::TriggerFrameChosen { .. } => 8,
         }
     }
 }
@@ -49,16 +52,20 @@ pub struct ReadReport {
     pub radar_scans: u64,
     pub radar_points: u64,
     pub ground_truth_poses: u64,
+    pub baro_samples: u64,
     /// Records that arrived earlier than a newer one and were put back in order.
     pub reordered: u64,
     /// Records dropped because their time equals the previous one of the same stream.
     pub duplicates_dropped: u64,
     /// Radar points skipped for a NaN or infinite value.
     pub non_finite_points_skipped: u64,
+    /// Point clouds skipped because the trigger of their frame is not in the recording (the
+    /// first cloud with `TriggerFrame::Previous`).
+    pub scans_without_trigger: u64,
     /// Messages on topics that are not read (bags and MCAP files).
     pub messages_ignored: u64,
     pub warnings: Vec<Warning>,
-    kept: [usize; 8],
+    kept: [usize; 9],
 }
 
 impl ReadReport {

@@ -3,11 +3,12 @@
 
 use nalgebra::{UnitQuaternion, Vector3};
 use sensors::io::ReadError;
-use sensors::{ImuSample, RadarPoint, RadarScan, Record, StampedPose, Time};
+use sensors::{BaroSample, ImuSample, RadarPoint, RadarScan, Record, StampedPose, Time};
 
 pub const T0: i64 = 1_700_000_000_000_000_000;
 
-/// 1 s: IMU at 200 Hz, radar at 10 Hz (5 points each, with intensity), ground truth at 50 Hz.
+/// 1 s: IMU at 200 Hz, radar at 10 Hz (5 points each, with intensity), ground truth at 50 Hz,
+/// barometer at 50 Hz (2 ms after an IMU sample).
 pub fn sample_records() -> Vec<Record> {
     let mut v = Vec::new();
     for i in 0..200i64 {
@@ -35,11 +36,16 @@ pub fn sample_records() -> Vec<Record> {
             .collect();
         v.push(Record::Radar(RadarScan { t, points }));
     }
+    for k in 0..50i64 {
+        let t = Time(T0 + k * 20_000_000 + 2_000_000);
+        v.push(Record::Baro(BaroSample { t, pressure_pa: 101_300.0 - 0.37 * k as f64 + 0.05 * (k as f64).sin() }));
+    }
     v.sort_by_key(|r| {
         let rank = match r {
             Record::Imu(_) => 0,
             Record::Radar(_) => 1,
             Record::GroundTruth(_) => 2,
+            Record::Baro(_) => 3,
         };
         (r.time(), rank)
     });

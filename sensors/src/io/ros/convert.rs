@@ -1,9 +1,10 @@
 //! Between ROS messages and [`Record`]s: topic selection, stamp sources, frame conventions.
 
-use super::msgs::{self, Header, ImuMsg, MsgKind, PoseStampedMsg};
+use super::msgs::{self, FluidPressureMsg, Header, ImuMsg, MsgKind, PoseStampedMsg};
 use super::options::{RosReadOptions, RosWriteOptions, StampSource};
+use super::trigger::TriggerClock;
 use super::wire::{Decoder, Dialect, Encoder};
-use crate::data::{ImuSample, RadarScan, Record, StampedPose};
+use crate::data::{BaroSample, ImuSample, RadarScan, Record, StampedPose};
 use crate::io::error::ReadErrorKind;
 use crate::io::fields::unit_quaternion;
 use crate::io::pointcloud2::build_cloud;
@@ -18,6 +19,7 @@ pub enum Role {
     Radar,
     GroundTruth,
     Trigger,
+    Baro,
 }
 
 /// The topics of a file: (topic, type name), one entry per distinct pair.
@@ -70,6 +72,30 @@ fn select(
     }
 }
 
+/// The barometer topic: the named one (checked), else the single FluidPressure topic if there
+/// is exactly one. Several unnamed ones are not an error (the barometer is optional): none is
+/// read, and the note says so.
+fn select_baro(topics: &TopicList, named: Option<&str>) -> Result<(Option<String>, Option<Warning>), ReadErrorKind> {
+    if named.is_some() {
+        return Ok((select(topics, MsgKind::FluidPressure, named, true, "baro_topic")?, None));
+    }
+    let kind = Some(MsgKind::FluidPressure);
+    let mut cands: Vec<&str> =
+        topics.iter().filter(|(_, ty)| MsgKind::from_type_name(ty) == kind).map(|(t, _)| t.as_str()).collect();
+    cands.dedup();
+    Ok(match cands.as_slice() {
+        [one] => (Some(one.to_string()), None),
+        [] => (None, None),
+        several => {
+            let note = format!(
+                "several sensor_msgs/FluidPressure topics ({}): no barometer is read; choose one with the `baro_topic` option",
+                several.join(", ")
+            );
+            (None, Some(Warning::Note(note)))
+        }
+    })
+}
+
 /// Turns decoded messages into records according to the options.
 pub struct RosConverter {
     opts: RosReadOptions,
@@ -77,9 +103,12 @@ pub struct RosConverter {
     pub radar_topic: String,
     pub ground_truth_topic: Option<String>,
     pub trigger_topic: Option<String>,
+    pub baro_topic: Option<String>,
     radar_stamp: Option<StampSource>,
     imu_stamp: Option<StampSource>,
-    last_trigger: Option<Time>,
+    trigger: TriggerClock,
+    /// Warnings of the topic selection, reported with the first message.
+    notes: Vec<Warning>,
 }
 
 impl RosConverter {
@@ -102,16 +131,19 @@ impl RosConverter {
         } else {
             None
         };
+        let (baro, note) = select_baro(topics, opts.baro_topic.as_deref())?;
         let fixed = |s: &StampSource| (*s != StampSource::Auto).then(|| s.clone());
         Ok(RosConverter {
             radar_stamp: fixed(&opts.radar_stamp),
             imu_stamp: fixed(&opts.imu_stamp),
+            trigger: TriggerClock::new(opts.trigger_frame, opts.radar_frame_offset_ms)?,
             opts: opts.clone(),
             imu_topic: imu,
             radar_topic: radar,
             ground_truth_topic: gt,
             trigger_topic: trigger,
-            last_trigger: None,
+            baro_topic: baro,
+            notes: note.into_iter().collect(),
         })
     }
 
@@ -124,6 +156,8 @@ impl RosConverter {
             Some(Role::GroundTruth)
         } else if self.trigger_topic.as_deref() == Some(topic) {
             Some(Role::Trigger)
+        } else if self.baro_topic.as_deref() == Some(topic) {
+            Some(Role::Baro)
         } else {
             None
         }
@@ -157,7 +191,7 @@ impl RosConverter {
         }
     }
 
-    /// Decodes one message of a topic with a role; `None` for trigger messages.
+    /// Decodes one message of a topic with a role; `None` for trigger messages and skipped clouds.
     pub fn convert(
         &mut self,
         role: Role,
@@ -165,86 +199,109 @@ impl RosConverter {
         mut d: Decoder,
         report: &mut ReadReport,
     ) -> Result<Option<Record>, ReadErrorKind> {
-        let bad = ReadErrorKind::BadMessage;
+        self.notes.drain(..).for_each(|w| report.warn(w));
         match role {
-            Role::Imu => {
-                let m = msgs::decode_imu(&mut d).map_err(bad)?;
-                let src = match &self.imu_stamp {
-                    Some(s) => s.clone(),
-                    None => {
-                        let s = self.choose(&self.imu_topic.clone(), m.header.stamp, false, report);
-                        self.imu_stamp = Some(s.clone());
-                        s
-                    }
-                };
-                let t = match src {
-                    StampSource::RecordTime => record_time,
-                    _ => Time(Self::stamp_or_err(m.header.stamp, "IMU")?.0 + self.opts.imu_time_offset_ns),
-                };
-                let v = m.angular_velocity.iter().chain(m.linear_acceleration.iter());
-                if let Some(x) = v.clone().find(|x| !x.is_finite()) {
-                    return Err(ReadErrorKind::NonFinite { column: "sensor_msgs/Imu".into(), value: x.to_string() });
-                }
-                let [wx, wy, wz] = m.angular_velocity;
-                let [ax, ay, az] = m.linear_acceleration;
-                Ok(Some(Record::Imu(ImuSample { t, accel: Vector3::new(ax, ay, az), gyro: Vector3::new(wx, wy, wz) })))
-            }
-            Role::Radar => {
-                let c = msgs::decode_pointcloud2(&mut d).map_err(bad)?;
-                let src = match &self.radar_stamp {
-                    Some(s) => s.clone(),
-                    None => {
-                        let s = self.choose(&self.radar_topic.clone(), c.header.stamp, true, report);
-                        self.radar_stamp = Some(s.clone());
-                        s
-                    }
-                };
-                let t = match src {
-                    StampSource::RecordTime => record_time,
-                    StampSource::Trigger => match self.last_trigger.take() {
-                        Some(t) => t,
-                        None => {
-                            report.warn(Warning::MissingTrigger { topic: self.radar_topic.clone(), time: record_time });
-                            record_time
-                        }
-                    },
-                    _ => Self::stamp_or_err(c.header.stamp, "point cloud")?,
-                };
-                let mut dec = c.radar_points(&self.opts.fields).map_err(bad)?;
-                if dec.non_finite_skipped > 0 {
-                    report.non_finite_points_skipped += dec.non_finite_skipped as u64;
-                    report.warn(Warning::NonFinitePointsSkipped { time: t, count: dec.non_finite_skipped });
-                }
-                for p in &mut dec.points {
-                    p.position = self.opts.radar_frame.to_ours(p.position);
-                    if self.opts.negate_doppler {
-                        p.doppler = -p.doppler;
-                    }
-                }
-                Ok(Some(Record::Radar(RadarScan { t, points: dec.points })))
-            }
-            Role::GroundTruth => {
-                let m = msgs::decode_pose_stamped(&mut d).map_err(bad)?;
-                if let Some(x) = m.position.iter().chain(m.orientation.iter()).find(|x| !x.is_finite()) {
-                    return Err(ReadErrorKind::NonFinite {
-                        column: "geometry_msgs/PoseStamped".into(),
-                        value: x.to_string(),
-                    });
-                }
-                let t = if m.header.stamp == Time::ZERO { record_time } else { m.header.stamp };
-                let [x, y, z] = m.position;
-                Ok(Some(Record::GroundTruth(StampedPose {
-                    t,
-                    position: Vector3::new(x, y, z),
-                    orientation: unit_quaternion(m.orientation)?,
-                })))
-            }
+            Role::Imu => self.imu(record_time, &mut d, report).map(Some),
+            Role::Radar => self.radar(record_time, &mut d, report),
+            Role::GroundTruth => Self::pose(record_time, &mut d).map(Some),
+            Role::Baro => Self::baro(record_time, &mut d).map(Some),
             Role::Trigger => {
-                let h = msgs::decode_header(&mut d).map_err(bad)?;
-                self.last_trigger = Some(if h.stamp == Time::ZERO { record_time } else { h.stamp });
+                let h = msgs::decode_header(&mut d).map_err(ReadErrorKind::BadMessage)?;
+                self.trigger.on_trigger(if h.stamp == Time::ZERO { record_time } else { h.stamp });
                 Ok(None)
             }
         }
+    }
+
+    fn imu(&mut self, record_time: Time, d: &mut Decoder, report: &mut ReadReport) -> Result<Record, ReadErrorKind> {
+        let m = msgs::decode_imu(d).map_err(ReadErrorKind::BadMessage)?;
+        let src = match &self.imu_stamp {
+            Some(s) => s.clone(),
+            None => {
+                let s = self.choose(&self.imu_topic.clone(), m.header.stamp, false, report);
+                self.imu_stamp = Some(s.clone());
+                s
+            }
+        };
+        let t = match src {
+            StampSource::RecordTime => record_time,
+            _ => Time(Self::stamp_or_err(m.header.stamp, "IMU")?.0 + self.opts.imu_time_offset_ns),
+        };
+        let v = m.angular_velocity.iter().chain(m.linear_acceleration.iter());
+        if let Some(x) = v.clone().find(|x| !x.is_finite()) {
+            return Err(ReadErrorKind::NonFinite { column: "sensor_msgs/Imu".into(), value: x.to_string() });
+        }
+        let [wx, wy, wz] = m.angular_velocity;
+        let [ax, ay, az] = m.linear_acceleration;
+        Ok(Record::Imu(ImuSample { t, accel: Vector3::new(ax, ay, az), gyro: Vector3::new(wx, wy, wz) }))
+    }
+
+    fn radar(
+        &mut self,
+        record_time: Time,
+        d: &mut Decoder,
+        report: &mut ReadReport,
+    ) -> Result<Option<Record>, ReadErrorKind> {
+        let c = msgs::decode_pointcloud2(d).map_err(ReadErrorKind::BadMessage)?;
+        let src = match &self.radar_stamp {
+            Some(s) => s.clone(),
+            None => {
+                let s = self.choose(&self.radar_topic.clone(), c.header.stamp, true, report);
+                self.radar_stamp = Some(s.clone());
+                s
+            }
+        };
+        let t = match src {
+            StampSource::RecordTime => record_time,
+            StampSource::Trigger => {
+                match self.trigger.scan_time(c.header.stamp, record_time, &self.radar_topic, report) {
+                    Some(t) => t,
+                    None => return Ok(None),
+                }
+            }
+            _ => Self::stamp_or_err(c.header.stamp, "point cloud")?,
+        };
+        let mut dec = c.radar_points(&self.opts.fields).map_err(ReadErrorKind::BadMessage)?;
+        if dec.non_finite_skipped > 0 {
+            report.non_finite_points_skipped += dec.non_finite_skipped as u64;
+            report.warn(Warning::NonFinitePointsSkipped { time: t, count: dec.non_finite_skipped });
+        }
+        for p in &mut dec.points {
+            p.position = self.opts.radar_frame.to_ours(p.position);
+            if self.opts.negate_doppler {
+                p.doppler = -p.doppler;
+            }
+        }
+        Ok(Some(Record::Radar(RadarScan { t, points: dec.points })))
+    }
+
+    fn pose(record_time: Time, d: &mut Decoder) -> Result<Record, ReadErrorKind> {
+        let m = msgs::decode_pose_stamped(d).map_err(ReadErrorKind::BadMessage)?;
+        if let Some(x) = m.position.iter().chain(m.orientation.iter()).find(|x| !x.is_finite()) {
+            return Err(ReadErrorKind::NonFinite { column: "geometry_msgs/PoseStamped".into(), value: x.to_string() });
+        }
+        let t = if m.header.stamp == Time::ZERO { record_time } else { m.header.stamp };
+        let [x, y, z] = m.position;
+        Ok(Record::GroundTruth(StampedPose {
+            t,
+            position: Vector3::new(x, y, z),
+            orientation: unit_quaternion(m.orientation)?,
+        }))
+    }
+
+    /// A barometer reading, at its header stamp (the record time where that is zero).
+    fn baro(record_time: Time, d: &mut Decoder) -> Result<Record, ReadErrorKind> {
+        let m = msgs::decode_fluid_pressure(d).map_err(ReadErrorKind::BadMessage)?;
+        let column = "sensor_msgs/FluidPressure.fluid_pressure";
+        let p = m.fluid_pressure;
+        if !p.is_finite() {
+            return Err(ReadErrorKind::NonFinite { column: column.into(), value: p.to_string() });
+        }
+        if p <= 0.0 {
+            return Err(ReadErrorKind::NonPositive { column: column.into(), value: p });
+        }
+        let t = if m.header.stamp == Time::ZERO { record_time } else { m.header.stamp };
+        Ok(Record::Baro(BaroSample { t, pressure_pa: p }))
     }
 }
 
@@ -260,12 +317,12 @@ pub struct OutMessage {
 pub struct RosEncoder {
     pub opts: RosWriteOptions,
     dialect: Dialect,
-    seq: [u32; 4],
+    seq: [u32; 5],
 }
 
 impl RosEncoder {
     pub fn new(opts: &RosWriteOptions, dialect: Dialect) -> Self {
-        RosEncoder { opts: opts.clone(), dialect, seq: [0; 4] }
+        RosEncoder { opts: opts.clone(), dialect, seq: [0; 5] }
     }
 
     fn header(&mut self, i: usize, stamp: Time, frame_id: &str) -> Header {
@@ -280,6 +337,7 @@ impl RosEncoder {
             (o.imu_topic.clone(), MsgKind::Imu),
             (o.radar_topic.clone(), MsgKind::PointCloud2),
             (o.ground_truth_topic.clone(), MsgKind::PoseStamped),
+            (o.baro_topic.clone(), MsgKind::FluidPressure),
         ];
         if let Some(t) = &o.trigger_topic {
             v.push((t.clone(), MsgKind::Header));
@@ -343,6 +401,14 @@ impl RosEncoder {
                     time: p.t,
                     data: e.buf,
                 });
+            }
+            Record::Baro(b) => {
+                let header = self.header(4, b.t, &self.opts.baro_frame_id.clone());
+                // Variance 0: "unknown" (sensor_msgs/FluidPressure).
+                let m = FluidPressureMsg { header, fluid_pressure: b.pressure_pa, variance: 0.0 };
+                msgs::encode_fluid_pressure(&mut e, &m);
+                let topic = self.opts.baro_topic.clone();
+                out.push(OutMessage { topic, kind: MsgKind::FluidPressure, time: b.t, data: e.buf });
             }
         }
         out

@@ -4,6 +4,7 @@
 pub mod convert;
 pub mod msgs;
 pub mod options;
+pub mod trigger;
 pub mod wire;
 
-pub use options::{RadarFrame, RosReadOptions, RosWriteOptions, StampSource};
+pub use options::{RadarFrame, RosReadOptions, RosWriteOptions, StampSource, TriggerFrame};

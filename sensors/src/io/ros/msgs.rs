@@ -33,6 +33,16 @@ pub struct PoseStampedMsg {
     pub orientation: [f64; 4],
 }
 
+/// sensor_msgs/FluidPressure (a barometer's static air pressure).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FluidPressureMsg {
+    pub header: Header,
+    /// Absolute pressure, Pa.
+    pub fluid_pressure: f64,
+    /// Pa²; 0 is "unknown".
+    pub variance: f64,
+}
+
 /// The message types we know.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MsgKind {
@@ -40,10 +50,12 @@ pub enum MsgKind {
     PointCloud2,
     PoseStamped,
     Header,
+    FluidPressure,
 }
 
 impl MsgKind {
-    pub const ALL: [MsgKind; 4] = [MsgKind::Imu, MsgKind::PointCloud2, MsgKind::PoseStamped, MsgKind::Header];
+    pub const ALL: [MsgKind; 5] =
+        [MsgKind::Imu, MsgKind::PointCloud2, MsgKind::PoseStamped, MsgKind::Header, MsgKind::FluidPressure];
 
     /// ROS 1 type name, e.g. `sensor_msgs/Imu`.
     pub fn ros1_name(self) -> &'static str {
@@ -52,6 +64,7 @@ impl MsgKind {
             MsgKind::PointCloud2 => "sensor_msgs/PointCloud2",
             MsgKind::PoseStamped => "geometry_msgs/PoseStamped",
             MsgKind::Header => "std_msgs/Header",
+            MsgKind::FluidPressure => "sensor_msgs/FluidPressure",
         }
     }
 
@@ -62,6 +75,7 @@ impl MsgKind {
             MsgKind::PointCloud2 => "sensor_msgs/msg/PointCloud2",
             MsgKind::PoseStamped => "geometry_msgs/msg/PoseStamped",
             MsgKind::Header => "std_msgs/msg/Header",
+            MsgKind::FluidPressure => "sensor_msgs/msg/FluidPressure",
         }
     }
 
@@ -76,6 +90,7 @@ impl MsgKind {
             MsgKind::PointCloud2 => "1158d486dd51d683ce2f1be655c3c181",
             MsgKind::PoseStamped => "d3812c3cbc69362b77dc0b19b345f8f5",
             MsgKind::Header => "2176decaecbce78abc3b96ef049fabed",
+            MsgKind::FluidPressure => "804dc5cea1c5306d6a2eb80b9833befe",
         }
     }
 
@@ -101,6 +116,7 @@ impl MsgKind {
                 dep("geometry_msgs/Quaternion", QUATERNION)
             ),
             MsgKind::Header => header.to_string(),
+            MsgKind::FluidPressure => format!("{FLUID_PRESSURE}{}", dep(hname, header)),
         }
     }
 }
@@ -115,6 +131,7 @@ const POINT: &str = "float64 x\nfloat64 y\nfloat64 z\n";
 const POSE: &str = "Point position\nQuaternion orientation\n";
 const POSE_STAMPED: &str = "Header header\nPose pose\n";
 const CLOUD: &str = "Header header\nuint32 height\nuint32 width\nPointField[] fields\nbool is_bigendian\nuint32 point_step\nuint32 row_step\nuint8[] data\nbool is_dense\n";
+const FLUID_PRESSURE: &str = "Header header\nfloat64 fluid_pressure\nfloat64 variance\n";
 const FIELD: &str = "uint8 INT8    = 1\nuint8 UINT8   = 2\nuint8 INT16   = 3\nuint8 UINT16  = 4\nuint8 INT32   = 5\nuint8 UINT32  = 6\nuint8 FLOAT32 = 7\nuint8 FLOAT64 = 8\nstring name\nuint32 offset\nuint8  datatype\nuint32 count\n";
 
 pub fn decode_header(d: &mut Decoder) -> Result<Header, String> {
@@ -168,6 +185,16 @@ pub fn decode_pose_stamped(d: &mut Decoder) -> Result<PoseStampedMsg, String> {
 pub fn encode_pose_stamped(e: &mut Encoder, m: &PoseStampedMsg) {
     encode_header(e, &m.header);
     m.position.iter().chain(m.orientation.iter()).for_each(|v| e.f64(*v));
+}
+
+pub fn decode_fluid_pressure(d: &mut Decoder) -> Result<FluidPressureMsg, String> {
+    Ok(FluidPressureMsg { header: decode_header(d)?, fluid_pressure: d.f64()?, variance: d.f64()? })
+}
+
+pub fn encode_fluid_pressure(e: &mut Encoder, m: &FluidPressureMsg) {
+    encode_header(e, &m.header);
+    e.f64(m.fluid_pressure);
+    e.f64(m.variance);
 }
 
 pub fn decode_pointcloud2(d: &mut Decoder) -> Result<PointCloud2, String> {

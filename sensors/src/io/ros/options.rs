@@ -19,6 +19,22 @@ pub enum StampSource {
     Trigger,
 }
 
+/// Which trigger a point cloud timed by a trigger topic belongs to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum TriggerFrame {
+    /// `Previous` when the clouds' header stamps are zero and their times come from a trigger
+    /// topic (the ti_mmwave_rospkg signature), else `Latest`. The choice is reported as
+    /// `Warning::TriggerFrameChosen`.
+    #[default]
+    Auto,
+    /// The latest trigger received before the cloud.
+    Latest,
+    /// The trigger before that: for a driver that publishes a frame only once the next one has
+    /// begun (ti_mmwave_rospkg hands a frame to its parser when it sees the next frame's magic
+    /// word), so the cloud after trigger k is frame k-1's.
+    Previous,
+}
+
 /// The radar driver's point frame, mapped into ours (x forward, y left, z up).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub enum RadarFrame {
@@ -63,6 +79,14 @@ pub struct RosReadOptions {
     /// std_msgs/Header trigger topic for scan times; `None` finds the one topic of that type.
     pub trigger_topic: Option<String>,
     pub radar_stamp: StampSource,
+    /// Which trigger a trigger-timed cloud belongs to.
+    pub trigger_frame: TriggerFrame,
+    /// Added to a trigger's stamp to time its scan, ms: the time within the radar frame the scan
+    /// stands for. Half the chirp frame length times a scan at the middle of its frame.
+    pub radar_frame_offset_ms: f64,
+    /// sensor_msgs/FluidPressure topic (barometer); `None` reads the one topic of that type if
+    /// there is exactly one, else none (no error unless a topic is named).
+    pub baro_topic: Option<String>,
     /// `Trigger` is not valid here.
     pub imu_stamp: StampSource,
     /// Added to IMU header stamps (not to record times): for an IMU clocked apart from the
@@ -86,6 +110,9 @@ impl Default for RosReadOptions {
             ground_truth_topic: None,
             trigger_topic: None,
             radar_stamp: StampSource::Auto,
+            trigger_frame: TriggerFrame::Auto,
+            radar_frame_offset_ms: 0.0,
+            baro_topic: None,
             imu_stamp: StampSource::Auto,
             imu_time_offset_ns: 0,
             fields: FieldNames::default(),
@@ -103,6 +130,8 @@ pub struct RosWriteOptions {
     pub imu_topic: String,
     pub radar_topic: String,
     pub ground_truth_topic: String,
+    /// Barometer records are written as sensor_msgs/FluidPressure here.
+    pub baro_topic: String,
     /// When set, each scan is preceded by a std_msgs/Header on this topic stamped with the
     /// scan time (as a trigger).
     pub trigger_topic: Option<String>,
@@ -114,6 +143,7 @@ pub struct RosWriteOptions {
     pub imu_frame_id: String,
     pub radar_frame_id: String,
     pub world_frame_id: String,
+    pub baro_frame_id: String,
 }
 
 impl Default for RosWriteOptions {
@@ -122,6 +152,7 @@ impl Default for RosWriteOptions {
             imu_topic: "/imu".into(),
             radar_topic: "/radar/points".into(),
             ground_truth_topic: "/ground_truth/pose".into(),
+            baro_topic: "/baro".into(),
             trigger_topic: None,
             cloud_layout: CloudLayout::TiMmwave,
             zero_cloud_stamps: false,
@@ -129,6 +160,7 @@ impl Default for RosWriteOptions {
             imu_frame_id: "imu".into(),
             radar_frame_id: "radar".into(),
             world_frame_id: "world".into(),
+            baro_frame_id: "baro".into(),
         }
     }
 }
