@@ -1,4 +1,5 @@
-//! One entry point for any recording: a dataset directory, a `.bag` or a `.mcap` file.
+//! One entry point for any recording: a dataset directory, a ROS 2 bag directory, a `.bag` or a
+//! `.mcap` file.
 
 use super::csv_dataset::{DatasetReadOptions, DatasetReader};
 use super::error::{Location, ReadError, ReadErrorKind};
@@ -6,6 +7,7 @@ use super::mcap::McapReader;
 use super::report::ReadReport;
 use super::ros::RosReadOptions;
 use super::ros1_bag::Ros1BagReader;
+use super::ros2_bag::{is_ros2_bag, open_ros2_bag};
 use crate::data::{Extrinsics, Record};
 use std::path::Path;
 
@@ -44,10 +46,14 @@ impl RecordReader for McapReader {
     }
 }
 
-/// Opens a directory as a dataset, `*.bag` as a ROS 1 bag and `*.mcap` as MCAP. For a
-/// directory only `reorder_window_ns` and `ground_truth` of `opts` apply.
+/// Opens a directory with metadata.yaml as a ROS 2 bag (its MCAP files as one stream), another
+/// directory as a dataset, `*.bag` as a ROS 1 bag and `*.mcap` as MCAP. For a dataset directory
+/// only `reorder_window_ns` and `ground_truth` of `opts` apply.
 pub fn open_recording(path: impl AsRef<Path>, opts: &RosReadOptions) -> Result<Box<dyn RecordReader>, ReadError> {
     let path = path.as_ref();
+    if is_ros2_bag(path) {
+        return Ok(Box::new(open_ros2_bag(path, opts)?));
+    }
     if path.is_dir() {
         let o = DatasetReadOptions { reorder_window_ns: opts.reorder_window_ns, ground_truth: opts.ground_truth };
         return Ok(Box::new(DatasetReader::open(path, &o)?));
@@ -58,7 +64,9 @@ pub fn open_recording(path: impl AsRef<Path>, opts: &RosReadOptions) -> Result<B
         _ => Err(ReadError::new(
             path,
             Location::File,
-            ReadErrorKind::Unsupported("expected a dataset directory, a .bag or a .mcap file".into()),
+            ReadErrorKind::Unsupported(
+                "expected a dataset directory, a ROS 2 bag directory (metadata.yaml), a .bag or a .mcap file".into(),
+            ),
         )),
     }
 }

@@ -146,6 +146,8 @@ type Failure = (Option<Location>, ReadErrorKind);
 /// Reads a ROS 2 MCAP file as a time-ordered stream of records.
 pub struct McapReader {
     linear: Linear,
+    /// The files still to read, the next one last.
+    later: Vec<PathBuf>,
     st: State,
     out: OrderedOutput,
     extrinsics: Option<Extrinsics>,
@@ -154,20 +156,33 @@ pub struct McapReader {
 
 impl McapReader {
     pub fn open(path: impl AsRef<Path>, opts: &RosReadOptions) -> Result<Self, ReadError> {
-        let path = path.as_ref().to_path_buf();
-        let channels = match summary_channels(&path) {
-            Some(c) => c,
-            None => Self::scan_channels(&path)?,
-        };
-        let mut topics: TopicList = channels.values().map(|(t, ty, _)| (t.clone(), ty.clone())).collect();
+        Self::open_files(vec![path.as_ref().to_path_buf()], opts)
+    }
+
+    /// Several MCAP files read one after the other as one stream (the files of a ROS 2 bag
+    /// directory, in the order of its metadata.yaml). Topics are those of all files.
+    pub fn open_files(files: Vec<PathBuf>, opts: &RosReadOptions) -> Result<Self, ReadError> {
+        let first = files.first().cloned().ok_or_else(|| {
+            ReadError::new(".", Location::File, ReadErrorKind::Invalid("no MCAP file to read".into()))
+        })?;
+        let mut topics = TopicList::new();
+        for path in &files {
+            let channels = match summary_channels(path) {
+                Some(c) => c,
+                None => Self::scan_channels(path)?,
+            };
+            topics.extend(channels.values().map(|(t, ty, _)| (t.clone(), ty.clone())));
+        }
         topics.sort();
         topics.dedup();
-        let conv = RosConverter::new(&topics, opts).map_err(|k| ReadError::new(&path, Location::File, k))?;
+        let conv = RosConverter::new(&topics, opts).map_err(|k| ReadError::new(&first, Location::File, k))?;
         let extrinsics = opts.calibration.as_ref().map(read_calibration).transpose()?;
+        let out = OrderedOutput::new(conv.reorder_window_ns());
         Ok(McapReader {
-            linear: Linear::new(&path)?,
+            linear: Linear::new(&first)?,
+            later: files.into_iter().skip(1).rev().collect(),
             st: State { schemas: HashMap::new(), channels: Channels::new(), roles: HashMap::new(), conv, msg_index: 0 },
-            out: OrderedOutput::new(opts.reorder_window_ns),
+            out,
             extrinsics,
             topics,
         })
@@ -195,6 +210,11 @@ impl McapReader {
     pub fn selected_topics(&self) -> (&str, &str, Option<&str>, Option<&str>) {
         let c = &self.st.conv;
         (&c.imu_topic, &c.radar_topic, c.ground_truth_topic.as_deref(), c.trigger_topic.as_deref())
+    }
+
+    /// The sensor_msgs/FluidPressure topic read, if any.
+    pub fn baro_topic(&self) -> Option<&str> {
+        self.st.conv.baro_topic.as_deref()
     }
 
     pub fn extrinsics(&self) -> Option<Extrinsics> {
@@ -257,12 +277,33 @@ impl McapReader {
     }
 }
 
+/// The next file's reader, with the per-file state (schema and channel ids) reset.
+fn next_file(linear: &mut Linear, later: &mut Vec<PathBuf>, st: &mut State) -> Option<Result<(), ReadError>> {
+    let path = later.pop()?;
+    Some(Linear::new(&path).map(|l| {
+        *linear = l;
+        st.schemas.clear();
+        st.channels.clear();
+        st.roles.clear();
+        st.msg_index = 0;
+    }))
+}
+
 impl Iterator for McapReader {
     type Item = Result<Record, ReadError>;
     fn next(&mut self) -> Option<Self::Item> {
-        let path = self.linear.path.clone();
-        let linear = &mut self.linear;
-        let st = &mut self.st;
-        self.out.next_with(|rep| Self::step(linear, st, rep), |_| path.clone())
+        let current = std::cell::RefCell::new(self.linear.path.clone());
+        let (linear, later, st) = (&mut self.linear, &mut self.later, &mut self.st);
+        let source = |rep: &mut ReadReport| loop {
+            let r = Self::step(linear, st, rep);
+            if r.is_some() {
+                *current.borrow_mut() = linear.path.clone();
+                return r;
+            }
+            if let Err(e) = next_file(linear, later, st)? {
+                return Some(Err(e));
+            }
+        };
+        self.out.next_with(source, |_| current.borrow().clone())
     }
 }

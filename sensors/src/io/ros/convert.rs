@@ -1,7 +1,7 @@
 //! Between ROS messages and [`Record`]s: topic selection, stamp sources, frame conventions.
 
 use super::msgs::{self, FluidPressureMsg, Header, ImuMsg, MsgKind, PoseStampedMsg};
-use super::options::{RosReadOptions, RosWriteOptions, StampSource};
+use super::options::{RosReadOptions, RosWriteOptions, StampSource, TriggerFrame};
 use super::trigger::TriggerClock;
 use super::wire::{Decoder, Dialect, Encoder};
 use crate::data::{BaroSample, ImuSample, RadarScan, Record, StampedPose};
@@ -96,6 +96,10 @@ fn select_baro(topics: &TopicList, named: Option<&str>) -> Result<(Option<String
     })
 }
 
+/// How much further back than the reorder window a scan timed by the previous trigger may lie:
+/// 0.5 s, one frame period of a radar running at 2 Hz or faster.
+pub const PREVIOUS_TRIGGER_SLACK_NS: i64 = 500_000_000;
+
 /// Turns decoded messages into records according to the options.
 pub struct RosConverter {
     opts: RosReadOptions,
@@ -145,6 +149,18 @@ impl RosConverter {
             baro_topic: baro,
             notes: note.into_iter().collect(),
         })
+    }
+
+    /// The reorder window the readers use: the option's, widened by [`PREVIOUS_TRIGGER_SLACK_NS`]
+    /// where clouds may be timed by the previous trigger, since such a scan lies a whole radar
+    /// frame period (plus the driver's delay) before the messages that arrive with it.
+    pub fn reorder_window_ns(&self) -> i64 {
+        let o = &self.opts;
+        let previous = self.trigger_topic.is_some()
+            && o.trigger_frame != TriggerFrame::Latest
+            && matches!(o.radar_stamp, StampSource::Auto | StampSource::Trigger);
+        let offset_ns = (o.radar_frame_offset_ms.abs() * 1e6).round() as i64;
+        o.reorder_window_ns.saturating_add(if previous { PREVIOUS_TRIGGER_SLACK_NS + offset_ns } else { 0 })
     }
 
     pub fn role(&self, topic: &str) -> Option<Role> {

@@ -276,7 +276,8 @@ impl Ros1BagReader {
             stream.register(c, t);
         }
         let extrinsics = opts.calibration.as_ref().map(read_calibration).transpose()?;
-        Ok(Ros1BagReader { stream, out: OrderedOutput::new(opts.reorder_window_ns), extrinsics, topics: topic_list })
+        let out = OrderedOutput::new(stream.conv.reorder_window_ns());
+        Ok(Ros1BagReader { stream, out, extrinsics, topics: topic_list })
     }
 
     /// Connections from the index section, or from a scan of the whole bag if it has none.
@@ -326,6 +327,11 @@ impl Ros1BagReader {
     pub fn selected_topics(&self) -> (&str, &str, Option<&str>, Option<&str>) {
         let c = &self.stream.conv;
         (&c.imu_topic, &c.radar_topic, c.ground_truth_topic.as_deref(), c.trigger_topic.as_deref())
+    }
+
+    /// The sensor_msgs/FluidPressure topic read, if any.
+    pub fn baro_topic(&self) -> Option<&str> {
+        self.stream.conv.baro_topic.as_deref()
     }
 
     /// The extrinsics of `RosReadOptions::calibration`, if given.
