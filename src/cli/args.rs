@@ -168,8 +168,9 @@ Examples:
 /// Options of `rio run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// A dataset directory, a ROS 1 bag (.bag) or a ROS 2 MCAP file (.mcap). Without it: the
-    /// built-in simulated mission (see --seed).
+    /// A dataset directory, a ROS 1 bag (.bag), a ROS 2 MCAP file (.mcap) or a ROS 2 bag
+    /// directory (metadata.yaml and .mcap files). Without it: the built-in simulated mission
+    /// (see --seed).
     #[arg(value_name = "INPUT")]
     pub input: Option<PathBuf>,
 
@@ -191,7 +192,7 @@ pub struct RunArgs {
     pub out: PathBuf,
 
     /// Initial radar-to-IMU extrinsics, a calibration.toml. Default: the recording's
-    /// calibration.toml (in the dataset directory, or beside the .bag/.mcap file).
+    /// calibration.toml (in the dataset or ROS 2 bag directory, or beside the recording).
     #[arg(long, value_name = "FILE")]
     pub calibration: Option<PathBuf>,
 
@@ -301,9 +302,9 @@ impl From<MavFrameArg> for rio_cli::mavlink::MavFrameChoice {
     }
 }
 
-/// Options for .bag and .mcap inputs (ignored for a dataset directory).
+/// Options for .bag, .mcap and ROS 2 bag inputs (ignored for a dataset directory).
 #[derive(Debug, Args)]
-#[command(next_help_heading = "Recording options (.bag / .mcap)")]
+#[command(next_help_heading = "Recording options (.bag / .mcap / ROS 2 bag directory)")]
 pub struct RosArgs {
     /// sensor_msgs/Imu topic. Default: the only topic of that type.
     #[arg(long, value_name = "TOPIC")]
@@ -329,6 +330,47 @@ pub struct RosArgs {
     /// topic; `auto` takes the header unless it is zero, then the trigger topic, else record time.
     #[arg(long, value_enum, default_value_t = RadarStampArg::Auto)]
     pub radar_stamp: RadarStampArg,
+
+    /// Which trigger a trigger-timed cloud belongs to: the latest before it, or the one before
+    /// that (ti_mmwave_rospkg publishes a frame once the next has begun); `auto` takes the
+    /// previous one when the clouds' header stamps are zero, else the latest.
+    #[arg(long, value_enum, value_name = "WHICH", default_value_t = TriggerFrameArg::Auto)]
+    pub trigger_frame: TriggerFrameArg,
+
+    /// Added to the trigger's stamp to time a scan, ms: e.g. half the radar's chirp frame
+    /// length to time it at the middle of its frame.
+    #[arg(long, value_name = "MS", default_value_t = 0.0, allow_negative_numbers = true, value_parser = parse_frame_offset)]
+    pub radar_frame_offset_ms: f64,
+
+    /// sensor_msgs/FluidPressure barometer topic. Default: found automatically (the only topic
+    /// of that type, if there is exactly one; else none is read).
+    #[arg(long, value_name = "TOPIC")]
+    pub baro_topic: Option<String>,
+}
+
+fn parse_frame_offset(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() && x.abs() <= 1000.0 => Ok(x),
+        _ => Err(format!("'{s}' is not a time in ms within +-1000")),
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TriggerFrameArg {
+    Auto,
+    Latest,
+    Previous,
+}
+
+impl From<TriggerFrameArg> for sensors::io::TriggerFrame {
+    fn from(s: TriggerFrameArg) -> Self {
+        use sensors::io::TriggerFrame;
+        match s {
+            TriggerFrameArg::Auto => TriggerFrame::Auto,
+            TriggerFrameArg::Latest => TriggerFrame::Latest,
+            TriggerFrameArg::Previous => TriggerFrame::Previous,
+        }
+    }
 }
 
 /// Options of `rio simulate`.
@@ -450,6 +492,9 @@ impl RunArgs {
                 trigger_topic: None,
                 doppler_field: None,
                 radar_stamp: RadarStampArg::Auto,
+                trigger_frame: TriggerFrameArg::Auto,
+                radar_frame_offset_ms: 0.0,
+                baro_topic: None,
             },
             mavlink: MavlinkArgs {
                 mavlink_rate: rio_cli::mavlink::bridge::DEFAULT_RATE_HZ,

@@ -11,12 +11,12 @@ use rio::RioConfig;
 use rio_cli::mavlink::{Bridge, BridgeConfig, GyroCursor, UdpSink};
 use rio_cli::run::{run_with_hooks, Start};
 use rio_cli::sim::{simulate, EstimatorNoise, SimConfig};
-use sensors::io::{open_recording, read_calibration, RosReadOptions};
+use sensors::io::{is_ros2_bag, open_recording, read_calibration, RosReadOptions};
 use sensors::{Extrinsics, Record, StampedPose};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// The calibration file looked for in a dataset directory or beside a .bag/.mcap file.
+/// The calibration file looked for in a dataset or ROS 2 bag directory, or beside a recording.
 const RECORDING_CALIBRATION: &str = "calibration.toml";
 /// Written by `rio simulate`; gives the simulated radar's Doppler aliasing limit (and the
 /// sensors' noise, for `--matched-noise`).
@@ -218,7 +218,12 @@ fn simulated(args: &RunArgs) -> CliResult<Input> {
     })
 }
 
-/// A dataset directory, .bag or .mcap.
+/// calibration.toml beside a directory (in its parent).
+fn calibration_beside(dir: &Path) -> PathBuf {
+    dir.parent().unwrap_or(Path::new(".")).join(RECORDING_CALIBRATION)
+}
+
+/// A dataset directory, ROS 2 bag directory, .bag or .mcap.
 fn recording(path: &Path, args: &RunArgs) -> CliResult<Input> {
     if !path.exists() {
         return Err(CliError::input(format!("{}: no such file or directory", path.display())));
@@ -233,6 +238,9 @@ fn recording(path: &Path, args: &RunArgs) -> CliResult<Input> {
         ground_truth_topic: ros.ground_truth_topic.clone(),
         trigger_topic: ros.trigger_topic.clone(),
         radar_stamp: ros.radar_stamp.into(),
+        trigger_frame: ros.trigger_frame.into(),
+        radar_frame_offset_ms: ros.radar_frame_offset_ms,
+        baro_topic: ros.baro_topic.clone(),
         ..RosReadOptions::default()
     };
     opts.fields.doppler = ros.doppler_field.clone();
@@ -240,6 +248,12 @@ fn recording(path: &Path, args: &RunArgs) -> CliResult<Input> {
     if !path.is_dir() && beside.is_file() {
         opts.calibration = Some(beside.clone());
     }
+    // A ROS 2 bag directory: its reader looks inside the directory, then beside it.
+    let looked_for = if is_ros2_bag(path) {
+        format!("{} or {}", beside.display(), calibration_beside(path).display())
+    } else {
+        beside.display().to_string()
+    };
 
     let began = Instant::now();
     let mut reader = open_recording(path, &opts)?;
@@ -267,7 +281,7 @@ fn recording(path: &Path, args: &RunArgs) -> CliResult<Input> {
                 "{}: no initial calibration: the recording has no {} (looked for {}); pass --calibration FILE",
                 path.display(),
                 RECORDING_CALIBRATION,
-                beside.display()
+                looked_for
             ))
         })?,
     };
