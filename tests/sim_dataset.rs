@@ -77,3 +77,37 @@ fn writing_into_an_impossible_place_is_an_error() {
     std::fs::write(&file, "x").unwrap();
     assert!(matches!(sim.write_dataset(file.join("sub")), Err(SimError::Write(_))));
 }
+
+#[test]
+fn the_barometer_is_written_and_leaves_imu_and_radar_as_they_were() {
+    let sim = simulate(&short()).unwrap();
+    let expected = (sim.stats.duration_s * 50.0).floor() + 1.0;
+    assert_eq!(sim.baro.len() as f64, expected, "baro samples at 50 Hz");
+    // Its own random stream: without it, IMU, radar and ground truth are bit-identical.
+    let mut off = short();
+    off.baro.enabled = false;
+    let without = simulate(&off).unwrap();
+    assert!(without.baro.is_empty());
+    let not_baro = |r: &Record| !matches!(r, Record::Baro(_));
+    let rest: Vec<Record> = sim.records().into_iter().filter(not_baro).collect();
+    assert_eq!(rest, without.records());
+    // baro.csv and FluidPressure in both containers read back exactly.
+    let dir = TempDir::new("baro");
+    sim.write_dataset(&dir.0).unwrap();
+    assert!(dir.0.join("baro.csv").is_file());
+    let baro = |recs: Vec<Record>| -> Vec<sensors::BaroSample> {
+        recs.into_iter().filter_map(|r| if let Record::Baro(b) = r { Some(b) } else { None }).collect()
+    };
+    let from_dir = DatasetReader::open(&dir.0, &DatasetReadOptions::default()).unwrap().map(|r| r.unwrap()).collect();
+    assert_eq!(baro(from_dir), sim.baro);
+    let (bag, mcap) = (dir.0.join("sim.bag"), dir.0.join("sim.mcap"));
+    sim.write_bag(&bag, &RosWriteOptions::default()).unwrap();
+    sim.write_mcap(&mcap, &RosWriteOptions::default()).unwrap();
+    let from_bag = Ros1BagReader::open(&bag, &RosReadOptions::default()).unwrap().map(|r| r.unwrap()).collect();
+    let from_mcap = McapReader::open(&mcap, &RosReadOptions::default()).unwrap().map(|r| r.unwrap()).collect();
+    assert_eq!(baro(from_bag), sim.baro);
+    assert_eq!(baro(from_mcap), sim.baro);
+    // Heights near the flight's: the default offset of 3 m plus drift, noise and gusts.
+    let h0 = sensors::baro::height_m(sim.baro[0].pressure_pa, sensors::baro::SEA_LEVEL_PA);
+    assert!((h0 - 3.0 - sim.ground_truth[0].position.z).abs() < 1.0, "{h0}");
+}

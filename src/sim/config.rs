@@ -1,6 +1,7 @@
 //! The simulator's settings, loadable from TOML; every field has a default, so an
 //! empty file is the default mission.
 
+use super::baro::BaroConfig;
 use super::error::SimError;
 use super::imu::ImuConfig;
 use super::radar::RadarConfig;
@@ -19,11 +20,13 @@ pub struct SimConfig {
     pub scenario: Scenario,
     /// Time stamp of the first sample, s (e.g. 1700000000 to mimic Unix-time recordings).
     pub start_time_s: f64,
-    /// Turns off the noise of both sensors (same as `imu.noise_free` and `radar.noise_free`).
+    /// Turns off the noise of every sensor (same as `imu.noise_free`, `radar.noise_free` and
+    /// `baro.noise_free`).
     pub noise_free: bool,
     pub world: WorldConfig,
     pub radar: RadarConfig,
     pub imu: ImuConfig,
+    pub baro: BaroConfig,
     pub mission: MissionConfig,
     pub random_flight: RandomFlightConfig,
 }
@@ -38,6 +41,7 @@ impl Default for SimConfig {
             world: WorldConfig::default(),
             radar: RadarConfig::default(),
             imu: ImuConfig::default(),
+            baro: BaroConfig::default(),
             mission: MissionConfig::default(),
             random_flight: RandomFlightConfig::default(),
         }
@@ -77,6 +81,7 @@ impl SimConfig {
         self.world.validate().map_err(SimError::Config)?;
         self.radar.validate().map_err(SimError::Config)?;
         self.imu.validate().map_err(SimError::Config)?;
+        self.baro.validate().map_err(SimError::Config)?;
         match self.scenario {
             Scenario::Mission => self.mission.validate(),
             Scenario::Random => self.random_flight.validate(),
@@ -87,6 +92,11 @@ impl SimConfig {
     /// The radar settings in effect (the master noise switch applied).
     pub fn effective_radar(&self) -> RadarConfig {
         RadarConfig { noise_free: self.radar.noise_free || self.noise_free, ..self.radar.clone() }
+    }
+
+    /// The barometer settings in effect (the master noise switch applied).
+    pub fn effective_baro(&self) -> BaroConfig {
+        BaroConfig { noise_free: self.baro.noise_free || self.noise_free, ..self.baro.clone() }
     }
 
     /// The IMU settings in effect (the master noise switch applied).
@@ -109,6 +119,8 @@ mod tests {
         assert_eq!(partial.radar.clutter_fraction, 0.2);
         assert_eq!(partial.radar.rate_hz, 15.0);
         assert_eq!(SimConfig::from_toml_str("").unwrap(), SimConfig::default());
+        let baro = SimConfig::from_toml_str("[baro]\nenabled = false\n").unwrap();
+        assert!(!baro.baro.enabled && baro.baro.rate_hz == 50.0);
     }
 
     #[test]
@@ -117,6 +129,7 @@ mod tests {
         assert!(matches!(SimConfig::from_toml_str("scenario = \"loop\"\n"), Err(SimError::Parse(_))));
         assert!(matches!(SimConfig::from_toml_str("[radar]\nratehz = 1.0\n"), Err(SimError::Parse(_))));
         assert!(SimConfig::from_toml_str("start_time_s = 1e300\n").is_err());
+        assert!(matches!(SimConfig::from_toml_str("[baro]\nrate_hz = 0.0\n"), Err(SimError::Config(_))));
         assert!(SimConfig::from_toml_file("/nonexistent/sim.toml").is_err());
     }
 }

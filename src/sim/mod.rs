@@ -1,5 +1,5 @@
 //! The radar-inertial simulator: a drone flying a smooth trajectory in a room of
-//! static scatterers, seen by a consumer IMU and a TI AWR1843-like FMCW radar.
+//! static scatterers, seen by a consumer IMU, a TI AWR1843-like FMCW radar and a barometer.
 //! docs/simulator.md describes the models, defaults and measured figures.
 //!
 //! ```no_run
@@ -9,6 +9,7 @@
 //! # Ok::<(), rio_cli::sim::SimError>(())
 //! ```
 
+pub mod baro;
 pub mod config;
 pub mod error;
 pub mod estimator_noise;
@@ -24,6 +25,7 @@ pub mod scenario;
 pub mod simulation;
 pub mod world;
 
+pub use baro::BaroConfig;
 pub use config::SimConfig;
 pub use error::SimError;
 pub use estimator_noise::EstimatorNoise;

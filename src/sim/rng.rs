@@ -11,6 +11,8 @@ pub enum Stream {
     Flight = 2,
     Imu = 3,
     Radar = 4,
+    /// A stream of its own, so that adding the barometer left the IMU and radar draws as they were.
+    Baro = 5,
 }
 
 /// The seed of `stream` for the master `seed`: one SplitMix64 step of a mix of both,
@@ -73,8 +75,10 @@ mod tests {
 
     #[test]
     fn streams_differ_and_counts_have_the_right_mean() {
-        let s: Vec<u64> =
-            [Stream::World, Stream::Flight, Stream::Imu, Stream::Radar].iter().map(|&k| stream_seed(1, k)).collect();
+        let s: Vec<u64> = [Stream::World, Stream::Flight, Stream::Imu, Stream::Radar, Stream::Baro]
+            .iter()
+            .map(|&k| stream_seed(1, k))
+            .collect();
         for i in 0..s.len() {
             for j in 0..i {
                 assert_ne!(s[i], s[j]);

@@ -1,6 +1,7 @@
 //! `simulate`: the flight, the IMU and the radar together, and the result's
 //! truth, figures and writers.
 
+use super::baro::simulate_baro;
 use super::config::SimConfig;
 use super::error::SimError;
 use super::flat_trajectory::FlatTrajectory;
@@ -12,7 +13,7 @@ use super::world::World;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use sensors::io::{DatasetWriteOptions, DatasetWriter, McapWriter, Ros1BagWriter, RosWriteOptions, WriteError};
 use sensors::trajectory::{sample_times, Trajectory};
-use sensors::{Extrinsics, ImuSample, RadarScan, Record, StampedPose, Time};
+use sensors::{BaroSample, Extrinsics, ImuSample, RadarScan, Record, StampedPose, Time};
 use std::io::Write;
 use std::path::Path;
 
@@ -76,6 +77,8 @@ pub struct Simulation {
     pub scans: Vec<RadarScan>,
     /// Aligned with `scans`.
     pub scan_truth: Vec<ScanTruth>,
+    /// Barometer samples (empty with `[baro] enabled = false`).
+    pub baro: Vec<BaroSample>,
     pub stats: SimStats,
 }
 
@@ -102,6 +105,14 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation, SimError> {
         flight.duration_s,
         &cfg.effective_imu(),
         stream_seed(cfg.seed, Stream::Imu),
+    );
+
+    let baro = simulate_baro(
+        &flight.trajectory,
+        start,
+        flight.duration_s,
+        &cfg.effective_baro(),
+        stream_seed(cfg.seed, Stream::Baro),
     );
 
     let radar_cfg = cfg.effective_radar();
@@ -163,6 +174,7 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation, SimError> {
         ground_truth: imu.poses,
         scans,
         scan_truth,
+        baro,
         stats,
     })
 }
@@ -178,19 +190,20 @@ fn rank(r: &Record) -> u8 {
 }
 
 impl Simulation {
-    /// Every record in time order (IMU before radar before ground truth at equal times),
-    /// as a reader of the written dataset yields them.
+    /// Every record in time order (IMU before radar before ground truth before barometer at
+    /// equal times), as a reader of the written dataset yields them.
     pub fn records(&self) -> Vec<Record> {
-        let mut out: Vec<Record> = Vec::with_capacity(self.imu.len() * 2 + self.scans.len());
+        let mut out: Vec<Record> = Vec::with_capacity(self.imu.len() * 2 + self.scans.len() + self.baro.len());
         out.extend(self.imu.iter().map(|s| Record::Imu(*s)));
         out.extend(self.scans.iter().map(|s| Record::Radar(s.clone())));
         out.extend(self.ground_truth.iter().map(|p| Record::GroundTruth(*p)));
+        out.extend(self.baro.iter().map(|b| Record::Baro(*b)));
         out.sort_by_key(|r| (r.time(), rank(r)));
         out
     }
 
     /// Writes the dataset directory of dataset-format.md (imu.csv, radar.csv with an
-    /// intensity column, groundtruth.tum, calibration.toml), plus, for tests and
+    /// intensity column, baro.csv, groundtruth.tum, calibration.toml), plus, for tests and
     /// reproduction only, sim_config.toml and radar_truth.csv (row-aligned with radar.csv:
     /// clutter flag, scatterer id or -1, noise-free x, y, z and unaliased Doppler).
     pub fn write_dataset(&self, dir: impl AsRef<Path>) -> Result<(), SimError> {
@@ -231,7 +244,7 @@ impl Simulation {
         write_truth().map_err(|e| io("radar_truth.csv", e))
     }
 
-    /// Writes a ROS 1 bag (sensor_msgs/Imu, PointCloud2, PoseStamped).
+    /// Writes a ROS 1 bag (sensor_msgs/Imu, PointCloud2, PoseStamped, FluidPressure).
     pub fn write_bag(&self, path: impl AsRef<Path>, opts: &RosWriteOptions) -> Result<(), SimError> {
         let mut w = Ros1BagWriter::create(path, opts)?;
         for r in self.records() {
