@@ -4,6 +4,8 @@
 use crate::eval::PoseCovariance;
 use eskf::Time;
 use nalgebra::Vector3;
+use rio::estimator::SampleReport;
+use rio::stages::BarometerStage;
 use rio::{OnlineEstimator, RioConfig, ScanReport};
 use sensors::imu::{
     define_world_frame, init_from_rest, init_from_state, ImuInit, ImuNoise, ImuState, InitSigmas, RestInitConfig,
@@ -90,6 +92,8 @@ impl Estimate {
 pub struct RunOutput {
     pub estimates: Vec<Estimate>,
     pub scans: Vec<ScanReport>,
+    /// What each sensor-stage sample (the barometer's) did.
+    pub samples: Vec<SampleReport>,
     pub final_extrinsics: Extrinsics,
     pub imu_steps: usize,
     /// Wall time of the whole run, seconds.
@@ -135,6 +139,7 @@ pub fn run_with_hooks(
     let mut out = RunOutput {
         estimates: Vec::new(),
         scans: Vec::new(),
+        samples: Vec::new(),
         final_extrinsics: *extrinsics,
         imu_steps: 0,
         wall_s: 0.0,
@@ -149,6 +154,11 @@ pub fn run_with_hooks(
         _ => None,
     });
     let mut next_scan = scans.next();
+    let has_baro = records.iter().any(|r| matches!(r, Record::Baro(_)));
+    let baro = match config.barometer.enabled && has_baro {
+        true => Some(est.filter_mut().add_sensor_stage(BarometerStage::new(config.barometer.clone()))?),
+        false => None,
+    };
     for (i, r) in records.iter().enumerate() {
         if i % PROGRESS_EVERY == 0 {
             progress(i);
@@ -160,6 +170,7 @@ pub fn run_with_hooks(
                     next_scan = scans.next();
                 }
                 out.scans.extend(est.push_imu(*s)?);
+                out.samples.extend(est.filter_mut().take_sample_reports());
                 out.imu_steps += 1;
                 let latest = est.latest();
                 if latest.t != s.t {
@@ -177,6 +188,11 @@ pub fn run_with_hooks(
                 on_estimate(&estimate);
                 out.estimates.push(estimate);
             }
+            Record::Baro(b) if b.t > first_imu.t => {
+                if let Some(handle) = &baro {
+                    est.push_sample(handle, b.t, *b);
+                }
+            }
             _ => {}
         }
     }
@@ -184,6 +200,7 @@ pub fn run_with_hooks(
         est.push_scan(scan.clone());
     }
     out.scans.extend(est.flush()?);
+    out.samples.extend(est.filter_mut().take_sample_reports());
     progress(records.len());
     out.final_extrinsics = est.filter().extrinsics();
     out.warnings = est.take_warnings();

@@ -36,6 +36,7 @@ fn run(n: usize, sigma: f64) -> RunOutput {
     RunOutput {
         estimates: (0..n).map(|k| estimate(k, sigma)).collect(),
         scans: Vec::new(),
+        samples: Vec::new(),
         final_extrinsics: Extrinsics::identity(),
         imu_steps: n,
         wall_s: 0.0,

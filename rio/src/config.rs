@@ -5,7 +5,7 @@ use crate::doppler::ransac::RansacConfig;
 use crate::doppler::unwrap::DopplerUnwrapConfig;
 use crate::models::{PointNoise, SphericalSigmas};
 use crate::preprocess::PointFilterConfig;
-use crate::stages::ZeroVelocityConfig;
+use crate::stages::{BarometerConfig, ZeroVelocityConfig};
 use sensors::imu::ImuNoise;
 use serde::{Deserialize, Serialize};
 
@@ -30,6 +30,7 @@ pub struct RioConfig {
     pub updates: UpdateSwitches,
     pub online: OnlineConfig,
     pub zero_velocity: ZeroVelocityConfig,
+    pub barometer: BarometerConfig,
 }
 
 impl Default for RioConfig {
@@ -50,6 +51,7 @@ impl Default for RioConfig {
             updates: UpdateSwitches::default(),
             online: OnlineConfig::default(),
             zero_velocity: ZeroVelocityConfig::default(),
+            barometer: BarometerConfig::default(),
         }
     }
 }
@@ -91,6 +93,7 @@ impl RioConfig {
             Ablation::NoLandmarks => self.updates.landmarks = false,
             Ablation::NoTrails => self.updates.trails = false,
             Ablation::FixedCalibration => self.calibration.estimate = false,
+            Ablation::NoBarometer => self.barometer.enabled = false,
         }
         self
     }
@@ -107,6 +110,8 @@ pub enum Ablation {
     NoTrails,
     /// The extrinsics are fixed parameters (the paper's manual calibration).
     FixedCalibration,
+    /// The barometer, when the recording has one, is not fused.
+    NoBarometer,
 }
 
 /// Radar measurement noise.

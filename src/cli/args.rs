@@ -414,6 +414,8 @@ pub enum AblationArg {
     NoTrails,
     /// Extrinsics fixed at their initial value.
     FixedCalibration,
+    /// The barometer (when the recording has one) not fused.
+    NoBarometer,
 }
 
 impl From<AblationArg> for rio::Ablation {
@@ -424,6 +426,7 @@ impl From<AblationArg> for rio::Ablation {
             AblationArg::NoLandmarks => rio::Ablation::NoLandmarks,
             AblationArg::NoTrails => rio::Ablation::NoTrails,
             AblationArg::FixedCalibration => rio::Ablation::FixedCalibration,
+            AblationArg::NoBarometer => rio::Ablation::NoBarometer,
         }
     }
 }

@@ -10,6 +10,7 @@ pub mod output;
 pub mod progress;
 pub mod reports;
 pub mod run;
+pub mod samples_csv;
 pub mod scans_csv;
 pub mod simulate;
 pub mod summary;

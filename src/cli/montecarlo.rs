@@ -17,8 +17,8 @@ pub const JSON_FILE: &str = "montecarlo.json";
 pub const NEES_FILE: &str = "montecarlo_nees.csv";
 
 /// The variants of `--ablations`, the full estimator first.
-pub const ABLATIONS: [Ablation; 4] =
-    [Ablation::Full, Ablation::DopplerOnly, Ablation::NoLandmarks, Ablation::FixedCalibration];
+pub const ABLATIONS: [Ablation; 5] =
+    [Ablation::Full, Ablation::DopplerOnly, Ablation::NoLandmarks, Ablation::FixedCalibration, Ablation::NoBarometer];
 
 pub fn montecarlo_command(args: &MontecarloArgs) -> CliResult<()> {
     let mut sim = match &args.config {

@@ -1,4 +1,5 @@
-//! The output folder of a run: trajectory.tum, states.csv, scans.csv, calibration.toml and, with
+//! The output folder of a run: trajectory.tum, states.csv, scans.csv, one CSV per sensor stage
+//! (barometer.csv), calibration.toml and, with
 //! ground truth, groundtruth.tum. The reports (summary.txt, later metrics and plots) are
 //! written by [`super::reports::write_reports`].
 
@@ -54,6 +55,7 @@ pub fn write_outputs(dir: &Path, out: &RunOutput, ground_truth: Option<GroundTru
 
     write_calibration(dir.join(CALIBRATION_FILE), &out.final_extrinsics)?;
     super::scans_csv::write_scans_csv(&dir.join(super::scans_csv::SCANS_FILE), &out.scans)?;
+    super::samples_csv::write_samples_csv(dir, &out.samples)?;
 
     let gt_path = dir.join(GROUND_TRUTH_FILE);
     match ground_truth {

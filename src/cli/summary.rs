@@ -87,14 +87,7 @@ fn write_summary(t: &mut String, s: &SummaryInput) -> std::fmt::Result {
     let ext_deg = out.final_extrinsics.rotation.angle_to(&reference.rotation).to_degrees();
     writeln!(t, "    {label} {:>8.3} m   {:>6.2} deg", ext_m, ext_deg)?;
 
-    writeln!(t, "  updates accepted (rejected), per stage")?;
-    for name in out.scans.first().map_or(Vec::new(), |s| s.stages.iter().map(|st| st.name).collect()) {
-        let (accepted, rejected) =
-            out.scans.iter().map(|s| s.updates(name)).fold((0, 0), |(a, r), u| (a + u.accepted, r + u.rejected));
-        writeln!(t, "    {name:<22} {accepted:>8} ({rejected})")?;
-    }
-    let promoted: f64 = out.scans.iter().filter_map(|s| s.value("promoted")).sum();
-    writeln!(t, "    landmarks promoted     {promoted:>8}")?;
+    write_updates(t, out)?;
     let mut scan_ms: Vec<f64> = out.scans.iter().map(|s| s.processing_s * 1e3).collect();
     scan_ms.sort_by(f64::total_cmp);
     let median_scan_ms = scan_ms.get(scan_ms.len() / 2).copied().unwrap_or(0.0);
@@ -117,4 +110,24 @@ fn write_summary(t: &mut String, s: &SummaryInput) -> std::fmt::Result {
         writeln!(t, "  {} warnings, first: {}", out.warnings.len(), out.warnings[0])?;
     }
     Ok(())
+}
+
+/// Updates accepted (rejected) per scan stage, then per sensor stage.
+fn write_updates(t: &mut String, out: &RunOutput) -> std::fmt::Result {
+    writeln!(t, "  updates accepted (rejected), per stage")?;
+    for name in out.scans.first().map_or(Vec::new(), |s| s.stages.iter().map(|st| st.name).collect()) {
+        let (accepted, rejected) =
+            out.scans.iter().map(|s| s.updates(name)).fold((0, 0), |(a, r), u| (a + u.accepted, r + u.rejected));
+        writeln!(t, "    {name:<22} {accepted:>8} ({rejected})")?;
+    }
+    let mut sensors: Vec<&str> = out.samples.iter().map(|s| s.stage.name).collect();
+    sensors.dedup();
+    for name in sensors {
+        let of_stage = out.samples.iter().filter(|s| s.stage.name == name);
+        let (accepted, rejected) =
+            of_stage.fold((0, 0), |(a, r), s| (a + s.stage.updates.accepted, r + s.stage.updates.rejected));
+        writeln!(t, "    {name:<22} {accepted:>8} ({rejected})")?;
+    }
+    let promoted: f64 = out.scans.iter().filter_map(|s| s.value("promoted")).sum();
+    writeln!(t, "    landmarks promoted     {promoted:>8}")
 }

@@ -127,6 +127,7 @@ pub fn variant_name(v: Ablation) -> &'static str {
         Ablation::NoLandmarks => "no-landmarks",
         Ablation::NoTrails => "no-trails",
         Ablation::FixedCalibration => "fixed-calibration",
+        Ablation::NoBarometer => "no-barometer",
     }
 }
 

@@ -21,7 +21,7 @@ mod output;
 pub use output::Output;
 
 use crate::config::RioConfig;
-use crate::estimator::{RioEstimator, ScanReport};
+use crate::estimator::{RioEstimator, ScanReport, SensorHandle, SensorStage};
 use eskf::{FilterError, Result, Time};
 use sensors::imu::{propagate, ImuInit, ImuMatrix, ImuState};
 use sensors::{Extrinsics, ImuSample, RadarScan};
@@ -81,16 +81,15 @@ impl OnlineEstimator {
         self.newest = sample;
         let horizon = Time(sample.t.0 - self.delay_ns);
         let mut reports = Vec::new();
-        let mut fused = false;
+        let samples_before = self.core.sample_reports_waiting();
         while let Some(s) = self.buffer.front() {
             if s.t > horizon {
                 break;
             }
             let s = self.buffer.pop_front().expect("front exists");
-            let r = self.core.push_imu(s)?;
-            fused |= !r.is_empty();
-            reports.extend(r);
+            reports.extend(self.core.push_imu(s)?);
         }
+        let fused = !reports.is_empty() || self.core.sample_reports_waiting() != samples_before;
         self.latest = if fused || self.buffer.len() <= 1 {
             // A correction (or no lag): predict again from the filter's state.
             self.predict_from_filter(None)
@@ -110,6 +109,12 @@ impl OnlineEstimator {
             self.too_late += 1;
         }
         self.core.push_scan(scan);
+    }
+
+    /// Takes one sample of a sensor stage (`filter_mut().add_sensor_stage`): fused at its
+    /// own time once the filter gets there, like a scan.
+    pub fn push_sample<S: SensorStage>(&mut self, handle: &SensorHandle<S>, t: Time, sample: S::Sample) {
+        self.core.push_sample(handle, t, sample);
     }
 
     /// Fuses everything buffered (at the end of a recording): the filter catches up with

@@ -7,12 +7,15 @@
 //! | [`landmarks`] | persistent landmarks: predict, associate, range update, promote, retire |
 //! | [`trails`] | points tracked across scans: predict, associate, range update, grow |
 //! | [`zero_velocity`] | a zero-velocity update when the scan's Dopplers say the radar rests |
+//! | [`barometer`] | a sensor stage: the height from static pressure, with the barometer's offset |
 
+pub mod barometer;
 pub mod doppler;
 pub mod landmarks;
 pub mod trails;
 pub mod zero_velocity;
 
+pub use barometer::{BarometerConfig, BarometerStage};
 pub use doppler::{DopplerStage, DopplerStageConfig};
 pub use landmarks::{LandmarkStage, LandmarkStageConfig, LandmarkTrack};
 pub use trails::{TrailStage, TrailStageConfig};
