@@ -19,13 +19,13 @@ fn temp_dir(name: &str) -> PathBuf {
 }
 
 #[test]
-fn ablations_give_the_four_variants_side_by_side_and_the_files() {
+fn ablations_give_the_five_variants_side_by_side_and_the_files() {
     let dir = temp_dir("ablations");
     let o = rio(&["montecarlo", "--runs", "2", "--config", "short.toml", "--ablations", "--jobs", "2"], &dir);
     let text = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(0), "{text}\n{}", String::from_utf8_lossy(&o.stderr));
     let header = text.lines().find(|l| l.starts_with("metric (mean ± std)")).unwrap_or_else(|| panic!("{text}"));
-    for v in ["full", "doppler-only", "no-landmarks", "fixed-calibration"] {
+    for v in ["full", "doppler-only", "no-landmarks", "fixed-calibration", "no-barometer"] {
         assert!(header.contains(v), "{v} not in {header}");
         assert!(text.contains(&format!("NEES consistency ({v}): M = 2 runs")), "{text}");
     }
@@ -33,9 +33,9 @@ fn ablations_give_the_four_variants_side_by_side_and_the_files() {
     let out = dir.join("rio-montecarlo");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("montecarlo.json")).unwrap()).unwrap();
-    assert_eq!(json["per_run"].as_array().unwrap().len(), 8);
-    assert_eq!(json["variants"].as_array().unwrap().len(), 4);
-    assert_eq!(json["comparisons"].as_array().unwrap().len(), 3);
+    assert_eq!(json["per_run"].as_array().unwrap().len(), 10);
+    assert_eq!(json["variants"].as_array().unwrap().len(), 5);
+    assert_eq!(json["comparisons"].as_array().unwrap().len(), 4);
     assert_eq!(json["variants"][0]["variant"], "full");
     assert_eq!(json["estimator_noise"], "defaults");
     assert!(text.contains("estimator noise: defaults"), "{text}");
@@ -45,7 +45,9 @@ fn ablations_give_the_four_variants_side_by_side_and_the_files() {
     assert!(csv.lines().skip(1).any(|l| l.starts_with("fixed-calibration,") && l.ends_with(",1")));
     // The consistency plot: every variant's curve and the bounds, as SVG and PNG.
     let svg = std::fs::read_to_string(out.join("montecarlo_nees.svg")).unwrap();
-    for v in ["full (", "doppler-only (", "no-landmarks (", "fixed-calibration (", "95 % bounds for M = 2"] {
+    for v in
+        ["full (", "doppler-only (", "no-landmarks (", "fixed-calibration (", "no-barometer (", "95 % bounds for M = 2"]
+    {
         assert!(svg.contains(v), "{v} not in the plot");
     }
     let png = std::fs::read(out.join("montecarlo_nees.png")).unwrap();

@@ -19,7 +19,8 @@ fn imu(k: i64) -> ImuSample {
 }
 
 /// Runs `seconds` at rest, the barometer reading `height(t)` (m above the level of
-/// 101325 Pa). Returns the estimator and, per barometer sample, (t, height estimate).
+/// 101325 Pa). Returns the estimator, (t, height estimate) per fused window, and the
+/// windows accepted and rejected.
 fn at_rest(seconds: f64, height: impl Fn(f64) -> f64) -> (RioEstimator, Vec<(f64, f64)>, usize, usize) {
     let first = imu(0);
     let init = init_from_state(first.t, ImuState::default(), &InitSigmas::default());
@@ -49,7 +50,8 @@ fn the_offset_takes_up_the_unknown_reference() {
     let worst = heights.iter().map(|(_, z)| z.abs()).fold(0.0, f64::max);
     assert!(worst < 1e-6, "height moved {worst} m");
     assert_eq!(rejected, 0);
-    assert!(accepted >= 495, "{accepted} updates");
+    // One update per 0.2 s window (11 samples at 50 Hz), the first anchors the offset.
+    assert!((40..=46).contains(&accepted), "{accepted} updates");
     let offset = est.sensor_stage::<BarometerStage>().unwrap().offset().unwrap();
     assert!((est.filter().state().get(offset).unwrap() - 3.0).abs() < 1e-6);
 }
@@ -59,7 +61,8 @@ fn a_gust_beyond_the_gate_is_rejected_and_counted() {
     // Resting 10 s; at 5 s a 4 m gust for 1 s.
     let gust = |t: f64| if (5.0..6.0).contains(&t) { 4.0 } else { 0.0 };
     let (_, heights, _, rejected) = at_rest(10.0, gust);
-    assert!((45..=51).contains(&rejected), "{rejected} samples rejected");
+    // The windows inside the gust, and those it overlaps enough.
+    assert!((4..=7).contains(&rejected), "{rejected} windows rejected");
     let worst = heights.iter().map(|(_, z)| z.abs()).fold(0.0, f64::max);
     assert!(worst < 0.05, "the gust moved the height {worst} m");
 }
@@ -72,7 +75,8 @@ fn a_lasting_change_re_anchors_the_offset() {
     let (mut est, heights, _, rejected) = at_rest(12.0, step);
     let after: Vec<_> = heights.iter().filter(|(t, _)| *t > 8.0).collect();
     assert!(after.iter().all(|(_, z)| z.abs() < 0.1), "{after:?}");
-    assert!((95..=105).contains(&rejected), "{rejected} samples rejected");
+    // 2 s of rejected 0.22 s windows, then the new anchor.
+    assert!((9..=12).contains(&rejected), "{rejected} windows rejected");
     let offset = est.sensor_stage::<BarometerStage>().unwrap().offset().unwrap();
     assert!((est.filter().state().get(offset).unwrap() - 6.0).abs() < 0.1);
 }
