@@ -11,6 +11,7 @@ use eskf::{check_jacobians, CheckOptions, Filter, MeasurementModel, Noise};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use planar_doppler::{elevation_moments, PlanarDoppler};
 use proptest::prelude::*;
+use rio::estimator::EstimatorBlocks;
 use rio::models::{Calibration, RadarExtrinsics};
 use sensors::imu::{init_from_state, ImuBlocks, ImuState, InitSigmas};
 use sensors::{Extrinsics, RadarPoint, Time};
@@ -40,10 +41,10 @@ fn extrinsics() -> impl Strategy<Value = Extrinsics> {
     ]
 }
 
+/// A filter with the blocks rio's estimator gives its stages: the IMU's and the extrinsics.
 struct Setup {
     filter: Filter,
-    imu: ImuBlocks,
-    extrinsics: RadarExtrinsics,
+    blocks: EstimatorBlocks,
 }
 
 fn setup(state: ImuState, ext: &Extrinsics, estimated: bool) -> Setup {
@@ -55,7 +56,7 @@ fn setup(state: ImuState, ext: &Extrinsics, estimated: bool) -> Setup {
         Calibration::Fixed
     };
     let extrinsics = RadarExtrinsics::add_to(&mut filter, ext, calibration).unwrap();
-    Setup { filter, imu, extrinsics }
+    Setup { filter, blocks: EstimatorBlocks { imu, extrinsics, time_offset: None } }
 }
 
 fn imu_state() -> impl Strategy<Value = ImuState> {
@@ -76,7 +77,7 @@ proptest! {
         beam_deg in 0.0..15.0f64,
     ) {
         let s = setup(state, &ext, estimated);
-        let model = PlanarDoppler::new(&s.imu, s.extrinsics, gyro, &points, 0.04, beam_deg.to_radians()).unwrap();
+        let model = PlanarDoppler::new(&s.blocks, gyro, &points, 0.04, beam_deg.to_radians()).unwrap();
         // check_undeclared: position and accel bias are not read, and the residual must not move with them.
         let report = check_jacobians(&model, s.filter.state(), &CheckOptions::default());
         prop_assert!(report.is_ok(), "{}", report.unwrap_err());
@@ -104,7 +105,7 @@ proptest! {
                 RadarPoint { doppler: -line_of_sight.dot(&radar_origin_velocity), ..*p }
             })
             .collect();
-        let model = PlanarDoppler::new(&s.imu, s.extrinsics, gyro, &exact, 0.04, 0.1).unwrap();
+        let model = PlanarDoppler::new(&s.blocks, gyro, &exact, 0.04, 0.1).unwrap();
         let lin = model.linearize(s.filter.state()).unwrap();
         let scale = 1.0 + radar_origin_velocity.norm();
         prop_assert!(lin.residual.amax() < 1e-12 * scale, "residuals {}", lin.residual);
@@ -121,7 +122,7 @@ fn elevation_noise_is_the_mean_square_over_the_beam() {
     );
     let (beam, sigma) = (10f64.to_radians(), 0.04);
     let point = RadarPoint { position: Vector3::new(2.0, 1.0, 0.0), doppler: 0.0, intensity: None };
-    let model = PlanarDoppler::new(&s.imu, s.extrinsics, Vector3::zeros(), [&point], sigma, beam).unwrap();
+    let model = PlanarDoppler::new(&s.blocks, Vector3::zeros(), [&point], sigma, beam).unwrap();
     let Noise::Diagonal(variance) = model.linearize(s.filter.state()).unwrap().noise else { panic!("diagonal noise") };
     // Identity pose and extrinsics: v_R = v_W.
     let (v, u) = (Vector3::new(1.2, -0.4, 0.7), point.position.normalize());
@@ -149,5 +150,5 @@ fn elevation_noise_is_the_mean_square_over_the_beam() {
 fn points_without_azimuth_are_errors() {
     let s = setup(ImuState::default(), &Extrinsics::identity(), false);
     let above = RadarPoint { position: Vector3::new(0.0, 0.0, 2.0), doppler: 0.1, intensity: None };
-    assert!(PlanarDoppler::new(&s.imu, s.extrinsics, Vector3::zeros(), [&above], 0.04, 0.1).is_err());
+    assert!(PlanarDoppler::new(&s.blocks, Vector3::zeros(), [&above], 0.04, 0.1).is_err());
 }
