@@ -16,7 +16,7 @@ pub const DOPPLER_SIGMA: f64 = 0.04;
 pub fn sim_config(seed: u64) -> SimConfig {
     let mut cfg = SimConfig { seed, ..SimConfig::default() };
     let radar = &mut cfg.radar;
-    radar.rate_hz = 20.0; // divides the IMU's 200 Hz: every scan falls on an IMU sample
+    radar.rate_hz = 20.0; // an automotive radar's rate; the estimator takes scans at any time
     radar.fov_elevation_deg = 2.0 * BEAM_HALF_ELEVATION_DEG;
     radar.doppler_sigma_m_s = DOPPLER_SIGMA;
     // Automotive chirps: no Doppler aliasing at drone speeds.
