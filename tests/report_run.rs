@@ -6,13 +6,15 @@ use std::process::{Command, Output};
 
 const RIO: &str = env!("CARGO_BIN_EXE_rio");
 const SHORT_FLIGHT: &str = "scenario = \"random\"\n[random_flight]\nflight_s = 8\n";
-const PLOTS: [(&str, &str); 6] = [
+const PLOTS: [(&str, &str); 7] = [
     ("top_view.svg", "Top view"),
     ("position.svg", "Position against time"),
     ("position_error.svg", "Position error with ±3σ envelope"),
     ("nees.svg", "Position NEES (3 DOF)"),
     ("extrinsics.svg", "Radar-to-IMU extrinsics against time"),
     ("scans.svg", "Per-scan statistics"),
+    // The simulated flight has a barometer.
+    ("barometer.svg", "Barometer: height and innovation"),
 ];
 
 fn temp_dir(name: &str) -> PathBuf {

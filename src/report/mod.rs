@@ -5,6 +5,7 @@
 //! with DejaVu Sans shipped in the program (assets/fonts/, src/report/font.rs), so no system
 //! font is needed. The time axis is seconds from the first estimate.
 
+mod barometer;
 mod calibration;
 mod chart;
 mod errors;
@@ -16,6 +17,7 @@ mod raster;
 mod scans;
 mod trajectory;
 
+pub use barometer::barometer_plot;
 pub use calibration::extrinsics_plot;
 pub use chart::{Band, Chart, Panel, Series};
 pub use errors::{nees_plot, position_error_plot};
@@ -88,7 +90,8 @@ impl Plot {
     }
 }
 
-/// Every plot the inputs allow (the error and NEES plots need ground truth).
+/// Every plot the inputs allow (the error and NEES plots need ground truth, the barometer's
+/// a barometer).
 pub fn plots(inputs: &PlotInputs) -> Vec<Plot> {
     let mut out = vec![top_view_plot(inputs), position_plot(inputs)];
     if !inputs.truth.is_empty() {
@@ -97,6 +100,7 @@ pub fn plots(inputs: &PlotInputs) -> Vec<Plot> {
     }
     out.push(extrinsics_plot(inputs));
     out.push(scans_plot(inputs));
+    out.extend(barometer_plot(inputs));
     out
 }
 

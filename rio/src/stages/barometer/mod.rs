@@ -157,6 +157,7 @@ impl BarometerStage {
         report.set("height_m", model.height);
         report.set("predicted_m", model.predict(ctx.filter.state())?);
         report.set("innovation_sigma", z);
+        report.set("offset_m", *ctx.filter.state().get(model.offset)?);
         if z * z > eskf::chi2::quantile_cached(c.gate_probability, 1) {
             report.updates.rejected += 1;
             let since = *self.rejected_since.get_or_insert(t);
