@@ -212,6 +212,33 @@ impl RioEstimator {
     }
 }
 
+/// The stages and the context they run with, borrowed apart from one estimator.
+struct StageParts<'a> {
+    scan_stages: &'a mut [Box<dyn ScanStage>],
+    stage_costs: &'a mut [f64],
+    sensor_stages: &'a mut [Box<dyn ErasedSensorStage>],
+    ctx: StageContext<'a>,
+}
+
+impl RioEstimator {
+    /// The stages beside what they see of the estimator (StageContext).
+    fn stage_parts(&mut self) -> StageParts<'_> {
+        StageParts {
+            scan_stages: &mut self.scan_stages,
+            stage_costs: &mut self.stage_costs,
+            sensor_stages: &mut self.sensor_stages,
+            ctx: StageContext {
+                filter: &mut self.filter,
+                blocks: &self.blocks,
+                clones: &self.clones,
+                imu_sample: self.last_imu,
+                recent_imu: &self.recent_imu,
+                scan_index: self.scan_index,
+            },
+        }
+    }
+}
+
 /// The IMU, extrinsics and time-offset blocks `config` asks for, added to `filter`.
 fn add_blocks(
     filter: &mut Filter,

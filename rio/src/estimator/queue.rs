@@ -1,7 +1,7 @@
 //! The measurements waiting for the IMU to reach their time, and the loop that
 //! propagates to each and hands it to its stages.
 
-use super::stage::{SampleReport, SensorHandle, SensorStage, StageContext, StageReport};
+use super::stage::{SampleReport, SensorHandle, SensorStage, StageReport};
 use super::{interpolate, RioEstimator, ScanReport, IMU_GAP_WARNING_S};
 use eskf::{Result, Time};
 use sensors::imu::ImuInterval;
@@ -102,18 +102,11 @@ impl RioEstimator {
     }
 
     fn process_sample(&mut self, queued: &QueuedSample, warning: Option<String>) -> Result<()> {
-        let stage = &mut self.sensor_stages[queued.stage];
+        let parts = self.stage_parts();
+        let (stage, mut ctx) = (&mut parts.sensor_stages[queued.stage], parts.ctx);
         let mut report = StageReport::new(stage.name());
         report.warnings.extend(warning);
         let started = std::time::Instant::now();
-        let mut ctx = StageContext {
-            filter: &mut self.filter,
-            blocks: &self.blocks,
-            clones: &self.clones,
-            imu_sample: self.last_imu,
-            recent_imu: &self.recent_imu,
-            scan_index: self.scan_index,
-        };
         stage.process_any(&mut ctx, queued.sample.as_ref(), &mut report)?;
         report.seconds = started.elapsed().as_secs_f64();
         self.sample_reports.push(SampleReport { t: self.last_imu.t, stage: report });

@@ -2,7 +2,7 @@
 //! processing budget), let each finish, check the filter's health.
 
 use super::scan_data::ScanData;
-use super::stage::{StageContext, StageReport};
+use super::stage::StageReport;
 use super::{RioEstimator, ScanReport};
 use crate::preprocess::filter_points;
 use eskf::Result;
@@ -50,26 +50,19 @@ impl RioEstimator {
         let budget = self.config.online.scan_budget_ms.map(|ms| ms * 1e-3);
         let mut skipping = false;
         let mut reports = Vec::with_capacity(self.scan_stages.len());
-        for (k, stage) in self.scan_stages.iter_mut().enumerate() {
+        let parts = self.stage_parts();
+        let mut ctx = parts.ctx;
+        for (stage, cost) in parts.scan_stages.iter_mut().zip(parts.stage_costs.iter_mut()) {
             let mut report = StageReport::new(stage.name());
             if stage.skippable() {
-                let cost = self.stage_costs[k];
-                skipping = skipping || budget.is_some_and(|b| started.elapsed().as_secs_f64() + cost > b);
+                skipping = skipping || budget.is_some_and(|b| started.elapsed().as_secs_f64() + *cost > b);
                 report.skipped = skipping;
             }
             if !report.skipped {
                 let lap = Instant::now();
-                let mut ctx = StageContext {
-                    filter: &mut self.filter,
-                    blocks: &self.blocks,
-                    clones: &self.clones,
-                    imu_sample: self.last_imu,
-                    recent_imu: &self.recent_imu,
-                    scan_index: self.scan_index,
-                };
                 stage.process(&mut ctx, data, &mut report)?;
                 report.seconds = lap.elapsed().as_secs_f64();
-                self.stage_costs[k] += COST_SMOOTHING * (report.seconds - self.stage_costs[k]);
+                *cost += COST_SMOOTHING * (report.seconds - *cost);
             }
             reports.push(report);
         }
@@ -78,16 +71,10 @@ impl RioEstimator {
 
     /// Each stage's `finish`, in order (skipped ones too: they know from their report).
     fn finish_stages(&mut self, data: &mut ScanData, reports: &mut [StageReport]) -> Result<()> {
-        for (stage, report) in self.scan_stages.iter_mut().zip(reports.iter_mut()) {
+        let parts = self.stage_parts();
+        let mut ctx = parts.ctx;
+        for (stage, report) in parts.scan_stages.iter_mut().zip(reports.iter_mut()) {
             let lap = Instant::now();
-            let mut ctx = StageContext {
-                filter: &mut self.filter,
-                blocks: &self.blocks,
-                clones: &self.clones,
-                imu_sample: self.last_imu,
-                recent_imu: &self.recent_imu,
-                scan_index: self.scan_index,
-            };
             stage.finish(&mut ctx, data, report)?;
             report.seconds += lap.elapsed().as_secs_f64();
         }
