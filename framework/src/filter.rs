@@ -468,6 +468,34 @@ impl Filter {
         Ok(report(true))
     }
 
+    /// `H P Hᵀ`: the covariance of a linearisation's prediction under the current state
+    /// covariance (rows × rows; blocks that are fixed parameters contribute nothing). The
+    /// innovation covariance of an update is this plus its noise `R`. Used where a model
+    /// needs to know how well the filter already predicts its measurement, e.g. to tell
+    /// sensor noise from the filter's own uncertainty in the residuals.
+    pub fn prediction_covariance(&mut self, lin: &Linearization) -> Result<DMatrix<f64>> {
+        lin.validate("prediction covariance", |b| self.state.dof(b))?;
+        let m = lin.rows();
+        let mut blocks = Vec::new();
+        for j in &lin.jacobians {
+            if self.state.range(j.block)?.is_some() {
+                blocks.push(j);
+            }
+        }
+        let ids: Vec<AnyBlockId> = blocks.iter().map(|j| j.block).collect();
+        let p = self.covariance_of(&ids)?;
+        let h = DMatrix::from_fn(m, p.nrows(), |r, c| {
+            let (mut block, mut col) = (0, c);
+            while col >= blocks[block].h.ncols() {
+                col -= blocks[block].h.ncols();
+                block += 1;
+            }
+            blocks[block].h[(r, col)]
+        });
+        let hph = &h * p * h.transpose();
+        Ok(0.5 * (&hph + hph.transpose()))
+    }
+
     /// The joint covariance of some blocks (fixed parameters contribute nothing),
     /// in the order given, as a nalgebra matrix.
     pub fn covariance_of(&mut self, blocks: &[AnyBlockId]) -> Result<DMatrix<f64>> {

@@ -109,6 +109,29 @@ proptest! {
         prop_assert!((dx - dx_ref).abs().max() < 1e-8);
     }
 
+    /// The prediction covariance of a compact Jacobian equals the dense `H P Hᵀ`.
+    #[test]
+    fn prediction_covariance_of_a_compact_jacobian(rf in random_filter(FilterSpec::default()), mask in 1u64..u64::MAX, rows in 1usize..8, seed in proptest::collection::vec(-1.0..1.0f64, 16..64)) {
+        let mut f = rf.filter;
+        let (ids, index) = subset(&f, mask);
+        prop_assume!(!index.is_empty());
+        let n = f.state().dim();
+        let mut lin = Linearization::new(rows);
+        let (mut col, mut h_compact) = (0, DMatrix::zeros(rows, index.len()));
+        for b in &ids {
+            let dof = f.state().dof(*b).unwrap();
+            let hb = random_matrix(rows, dof, &seed[col % seed.len()..]);
+            h_compact.view_mut((0, col), (rows, dof)).copy_from(&hb);
+            lin.set_jacobian(*b, 0, &hb);
+            col += dof;
+        }
+        let h = dense::widen(n, &index, &h_compact);
+        let p = p_of(&mut f);
+        let want = &h * &p * h.transpose();
+        let got = f.prediction_covariance(&lin).unwrap();
+        prop_assert!(dense::max_abs_diff(&got, &want) < TOL * p.abs().max().max(1.0), "diff {}", dense::max_abs_diff(&got, &want));
+    }
+
     /// With the reset Jacobian on, the update equals the dense update followed by
     /// `G P Gᵀ`, G = I − ½[δθ]× on every SO(3) block and I elsewhere.
     #[test]
