@@ -10,6 +10,7 @@ use eskf::{check_jacobians, Filter, FilterError, MeasurementModel};
 use models_support::*;
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
+use rio::doppler::noise_level::{DopplerNoiseLevel, ScanResiduals};
 use rio::models::{Calibration, EgoVelocity, PointNoise, RadarExtrinsics, SphericalSigmas};
 use sensors::imu::ImuBlocks;
 use sensors::trajectory::GaussianRng;
@@ -244,11 +245,29 @@ fn scaled_scan(rng: &mut GaussianRng, v_r: &Vector3<f64>, n: usize, ghosts: usiz
         .collect()
 }
 
+/// σ of the filter's predicted velocity in [`learnt_noise`], m/s per axis.
+const PRIOR_SIGMA: f64 = 0.01;
+
+/// A filter whose velocity is the truth `velocity` plus a draw from its own covariance,
+/// `PRIOR_SIGMA²` per axis (the rest exact parameters): a consistent prediction.
+fn predicting_filter(rng: &mut GaussianRng, velocity: Vector3<f64>) -> (Filter, ImuBlocks, RadarExtrinsics) {
+    let mut f = Filter::new();
+    let error = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * PRIOR_SIGMA;
+    let imu = ImuBlocks {
+        position: f.add_parameter("position", Vector3::zeros()).unwrap(),
+        orientation: f.add_parameter("orientation", eskf::So3::identity()).unwrap(),
+        velocity: f.add_block("velocity", velocity + error, &[PRIOR_SIGMA; 3]).unwrap(),
+        accel_bias: f.add_parameter("accel_bias", Vector3::zeros()).unwrap(),
+        gyro_bias: f.add_parameter("gyro_bias", Vector3::zeros()).unwrap(),
+    };
+    let extrinsics = RadarExtrinsics::add_to(&mut f, &paper_extrinsics(), Calibration::Fixed).unwrap();
+    (f, imu, extrinsics)
+}
+
 /// The Doppler stage's noise learning over simulated scans (RANSAC, the static points at
-/// the scan's noise level, the compensated fit, the learnt level), for a radar `scale`
-/// times as noisy as configured: the learnt Doppler σ and angular ratio.
-fn learnt_noise(scale: f64, seed: u64) -> (f64, f64) {
-    use rio::doppler::noise_level::{DopplerNoiseLevel, ScanResiduals};
+/// the scan's noise level, the residuals about the filter's prediction, the learnt level),
+/// for a radar `scale` times as noisy as configured: the learnt level.
+fn learnt_noise(scale: f64, seed: u64) -> DopplerNoiseLevel {
     use rio::doppler::ransac::{estimate_ego_velocity, RansacConfig};
     use rio::doppler::static_points::{clipped_variance, select_static};
     use rio::models::{direction_covariance, EgoVelocityNoise};
@@ -260,7 +279,7 @@ fn learnt_noise(scale: f64, seed: u64) -> (f64, f64) {
         // 3 s at rest first, as every start has: the rest fixes the Doppler noise alone.
         let speed = if k < 45 { 0.0 } else { 0.3 + 1.2 * rng.uniform() };
         let v_w = Vector3::new(rng.normal(), rng.normal(), 0.5 * rng.normal()).normalize() * speed;
-        let (f, imu, ext) = level_filter(v_w);
+        let (mut f, imu, ext) = predicting_filter(&mut rng, v_w);
         let v_r = radar_velocity_of(&v_w);
         let scan = scaled_scan(&mut rng, &v_r, 40, 6, scale);
         let Ok(seed) = estimate_ego_velocity(&scan, &RansacConfig::default(), k) else { continue };
@@ -278,25 +297,29 @@ fn learnt_noise(scale: f64, seed: u64) -> (f64, f64) {
             doppler_sigma: sigma_d,
             point_noise: working,
             direction_scale: level.direction_scale() / kappa,
+            unmodelled_attenuation: 0.0,
             kept_variance: clipped_variance(band),
         };
         let Ok(model) = EgoVelocity::from_points_with(f.state(), &imu, ext, Vector3::zeros(), &statics, &noise) else {
             continue;
         };
-        let v = model.compensated().unwrap();
-        if let Some(r) = ScanResiduals::of(&statics, &v, &configured, clipped_variance(band)) {
+        let (v, covariance) = model.predicted(&mut f).unwrap();
+        if let Some(r) = ScanResiduals::about_prediction(&statics, &v, &covariance, &configured, clipped_variance(band))
+        {
             level.observe(&r);
         }
     }
-    (level.doppler_variance().sqrt(), level.direction_scale().sqrt())
+    level
 }
 
 #[test]
 fn the_learnt_noise_level_follows_the_radar() {
-    // 45 scans at rest, then 400 at 0.3-1.5 m/s, of 40 static points and 6 clutter points. Measured: Doppler
-    // σ within 3 % and the angular ratio within 5 % of the truth at every scale.
+    // 45 scans at rest, then 400 at 0.3-1.5 m/s, of 40 static points and 6 clutter points,
+    // about predictions 1 cm/s off per axis. Measured: Doppler σ within 6 % and the angular
+    // ratio within 2 % of the truth at every scale.
     for scale in [0.5, 1.0, 2.0] {
-        let (sigma, ratio) = learnt_noise(scale, 9);
+        let level = learnt_noise(scale, 9);
+        let (sigma, ratio) = (level.doppler_variance().sqrt(), level.direction_scale().sqrt());
         eprintln!(
             "radar noise x{scale}: learnt Doppler sigma {sigma:.4} m/s (truth {:.3}), angles x{ratio:.3}",
             0.04 * scale
@@ -304,4 +327,34 @@ fn the_learnt_noise_level_follows_the_radar() {
         assert!((sigma / (0.04 * scale) - 1.0).abs() < 0.1, "x{scale}: Doppler sigma {sigma}");
         assert!((ratio / scale - 1.0).abs() < 0.1, "x{scale}: angular ratio {ratio}");
     }
+}
+
+#[test]
+fn the_prediction_and_its_covariance_are_the_filters() {
+    // Only the velocity estimated, σ 0.5 m/s per axis: the radar velocity's covariance is
+    // R_IRᵀ (0.25 I) R_IR = 0.25 I, whatever the mounting.
+    let v_w = Vector3::new(0.8, -0.3, 0.2);
+    let (mut f, imu, ext) = velocity_only_filter(v_w);
+    let mut rng = GaussianRng::new(2);
+    let scan = scaled_scan(&mut rng, &radar_velocity_of(&v_w), 30, 0, 1.0);
+    let model = EgoVelocity::from_points(f.state(), &imu, ext, Vector3::zeros(), &scan, 0.04, &awr_noise()).unwrap();
+    let (v, covariance) = model.predicted(&mut f).unwrap();
+    assert!((v - radar_velocity_of(&v_w)).norm() < 1e-12);
+    assert!((covariance - Matrix3::identity() * 0.25).norm() < 1e-12, "{covariance}");
+}
+
+#[test]
+fn attenuation_beyond_the_model_is_carried_as_noise() {
+    use rio::models::EgoVelocityNoise;
+    let v_w = Vector3::new(1.2, 0.0, 0.4);
+    let (f, imu, ext) = level_filter(v_w);
+    let mut rng = GaussianRng::new(4);
+    let scan = scaled_scan(&mut rng, &radar_velocity_of(&v_w), 30, 0, 1.0);
+    let noise = EgoVelocityNoise::configured(0.04, awr_noise());
+    let modelled = EgoVelocity::from_points_with(f.state(), &imu, ext, Vector3::zeros(), &scan, &noise).unwrap();
+    let beyond = EgoVelocityNoise { unmodelled_attenuation: 1.5, ..noise };
+    let model = EgoVelocity::from_points_with(f.state(), &imu, ext, Vector3::zeros(), &scan, &beyond).unwrap();
+    let missed = modelled.attenuation * radar_velocity_of(&v_w) * 1.5;
+    assert_eq!(model.measured, modelled.measured);
+    assert!((model.covariance - modelled.covariance - missed * missed.transpose()).norm() < 1e-15);
 }

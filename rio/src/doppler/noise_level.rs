@@ -1,27 +1,32 @@
 //! How noisy the radar really is, learnt from the Doppler residuals of its static points.
 //!
-//! The residual of a static point about the radar velocity `v`, `r = d + ũᵀ v`, is the
-//! Doppler noise plus the direction noise seen at that speed (docs/rio-models.md,
-//! "Radar noise from the data"):
+//! The residual of a static point about the radar velocity the filter predicts for the
+//! scan, `r = d + ũᵀ v̂`, is the Doppler noise, the direction noise seen at that speed,
+//! and the prediction's own error (docs/rio-models.md, "Radar noise from the data"):
 //!
 //! ```text
-//! E[r²] = a + κ c,   c = vᵀ Σ_u v   (Σ_u: the direction covariance of the configured angular sigmas)
+//! E[r²] = a + κ c + ũᵀ P_v ũ,   c = v̂ᵀ Σ_u v̂   (Σ_u: the direction covariance of the configured angular sigmas)
 //! ```
 //!
-//! `a` is the Doppler noise variance and `κ` the ratio of the true to the configured
-//! angular variance. At rest `c ≈ 0` and the scans measure `a`; moving, they measure `κ`.
-//! Both are fitted by weighted least squares over the static points (each point one
-//! equation `r² = a + κ c`, with the variance of a square as its weight), with
+//! `a` is the Doppler noise variance, `κ` the ratio of the true to the configured
+//! angular variance and `P_v` the covariance of the prediction (known from the filter).
+//! At rest `c ≈ 0` and the scans measure `a`; moving, they measure `κ`. Both are fitted
+//! by weighted least squares over the static points (each point one equation
+//! `r² − ũᵀ P_v ũ = a + κ c`, with the variance of a square as its weight), with
 //! exponential forgetting and a weak prior at the configuration, and kept non-negative.
 //!
-//! Two biases that made an earlier version of this fit read 0.4–0.8 of the truth are
-//! removed by its callers: the residuals are taken about the attenuation-compensated
-//! velocity, so the fit absorbs 3 degrees of freedom and no more, and the points are
-//! selected at the scan's own noise level (doppler::static_points) with the variance the
-//! clipping removes put back, so a low estimate cannot narrow its own selection.
+//! The residuals are about the prediction and not about the scan's own fit: a fit of the
+//! noisy directions absorbs the part of the direction noise that correlates with them
+//! (errors-in-variables), a share that grows with `κ` itself, so residuals about the fit
+//! read `κ` low by a factor that grows with the noise (2.5 for a true 4 on a simulated
+//! flight at twice the default noise, with 0.85 for a true 1), and the low `κ` then
+//! under-corrects the attenuation it exists to correct. The prediction is independent of
+//! the scan. The points are selected at the scan's own noise level
+//! (doppler::static_points), with the variance the clipping removes put back, so a low
+//! estimate cannot narrow its own selection.
 
 use crate::models::{direction_covariance, PointNoise};
-use nalgebra::{Matrix2, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 use sensors::RadarPoint;
 
 /// Forgetting per scan: a memory of about 1000 scans (about a minute at 15 Hz). The
@@ -33,22 +38,29 @@ const FORGETTING: f64 = 1.0 - 1.0 / 1000.0;
 /// that data outweighs it within a second of rest (for `a`) or of motion (for `κ`).
 const PRIOR_POINTS: f64 = 30.0;
 
-/// Speed at which the prior on `κ` is weighted, m/s: a typical speed of a small drone. A
-/// point's information on `κ` grows with the fourth power of the speed, so a slow flight
-/// learns slowly (the simulated mission, 0.4 m/s on average, learns 1.3² for a true 2²).
-/// A weaker prior (0.5 m/s) learnt the slow flight's 2² but overestimated a faster one
-/// that never rested (1.5² to 2.3² for a true 1; tests/estimator_robustness.rs), where
-/// something beyond first-order direction noise, not yet found, grows the residuals.
-const PRIOR_SPEED: f64 = 1.0;
+/// Speed at which the prior on `κ` is weighted, m/s. A point's information on `κ` grows
+/// with the fourth power of the speed, so the prior decides how soon a slow flight trusts
+/// what it learns, and the flight drifts on the configured attenuation until then. Over 12
+/// seeds of the simulated mission (0.4 m/s on average) at 1×, 2× and 3× the sensor noise,
+/// final drift 0.25, 0.97 and 3.6 % at 0.5 m/s; 0.24, 1.25 and 3.8 % at 0.7; 0.22, 1.94
+/// and 4.2 % at 1.0 (`rio montecarlo --runs 12 --noise-scale 1,2,3`): the sooner learnt
+/// level costs a little where the configuration was right and gains much where it was not.
+const PRIOR_SPEED: f64 = 0.5;
 
-/// Largest accepted `κ`: angular noise twice the configured one. Beyond it the first-order
-/// attenuation model no longer holds (`A` reaches about 0.5 along the narrow axis of a
-/// ±15° field of view; the simulated mission at twice the defaults' noise drifts 3 %
-/// even with its true noise: docs/montecarlo.md), and residuals that large are more
-/// likely timing or vibration than direction noise: on the real TI recording, whose scan
-/// stamps are tens of milliseconds off (docs/rio-models.md, "Radar time offset"), the
-/// ratio ran to a cap of 3 and the height fell to −2.5 m (−1.1 m at this cap).
+/// Largest `κ` the attenuation models: angular noise twice the configured one. Beyond it
+/// the first-order attenuation no longer holds (`A` reaches about 0.5 along the narrow
+/// axis of a ±15° field of view, and 1 at three times the noise, where the scan no longer
+/// measures that axis at all), and residuals that large are as likely timing or vibration
+/// as direction noise: on the real TI recording, whose scan stamps are tens of
+/// milliseconds off (docs/rio-models.md, "Radar time offset"), a cap of 16 let the height
+/// drift 0.77 m from the barometer's (0.34 m at this cap). What is learnt beyond the cap
+/// is not dropped: [`DopplerNoiseLevel::unmodelled_direction_share`] puts it into the
+/// Doppler update's covariance.
 pub const MAX_DIRECTION_SCALE: f64 = 4.0;
+
+/// Largest `κ` the fit reports (angular noise ten times the configured): a bound for
+/// numbers, far beyond any radar whose directions are still of use.
+const MAX_LEARNT_SCALE: f64 = 100.0;
 
 /// The running fit of `E[r²] = a + κ c` over the scans.
 #[derive(Clone, Debug, PartialEq)]
@@ -62,37 +74,72 @@ pub struct DopplerNoiseLevel {
     estimate: Vector2<f64>,
 }
 
-/// One scan's static points, as the fit needs them: per point `(c, r²)`, (m/s)², with
-/// `r²` corrected for the fit's 3 degrees of freedom and the variance the selection
-/// clipped. Per point, not per scan: within one scan the points along the velocity
-/// (`c ≈ 0`) measure `a` and those across it `κ`, so the two separate without a rest.
+/// One static point's residual, as the fit needs it: `E[r2] = a + κ c + known`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointResidual {
+    /// `c = v̂ᵀ Σ_u v̂` at the configured angular noise, (m/s)².
+    pub c: f64,
+    /// `r²` over the variance the selection kept, (m/s)².
+    pub r2: f64,
+    /// The part of `E[r2]` that is not the radar's: the prediction's `ũᵀ P_v ũ`, (m/s)².
+    pub known: f64,
+}
+
+/// One scan's static points, as the fit needs them. Per point, not per scan: within one
+/// scan the points along the velocity (`c ≈ 0`) measure `a` and those across it `κ`, so
+/// the two separate without a rest.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScanResiduals {
-    pub points: Vec<(f64, f64)>,
+    pub points: Vec<PointResidual>,
 }
 
 impl ScanResiduals {
-    /// The residuals of the static `points` about the radar velocity `velocity` (radar
-    /// frame; the scan's compensated fit), with the direction terms at the `configured`
-    /// detection noise, `r²` times `n/(n − 3)` and over `kept_variance`. Points without a
+    /// The residuals of the static `points` about the predicted radar velocity `velocity`
+    /// (radar frame) whose covariance is `covariance`, with the direction terms at the
+    /// `configured` detection noise and `r²` over `kept_variance`. Points without a
     /// direction are skipped; None below 4 points.
-    pub fn of(
+    pub fn about_prediction(
         points: &[RadarPoint],
         velocity: &Vector3<f64>,
+        covariance: &Matrix3<f64>,
         configured: &PointNoise,
         kept_variance: f64,
     ) -> Option<Self> {
-        let pairs: Vec<(f64, f64)> = points
+        let residuals: Vec<PointResidual> = points
             .iter()
             .filter_map(|p| {
                 let sigma_u = direction_covariance(&p.position, configured).ok()?;
-                let r = p.doppler + p.position.normalize().dot(velocity);
-                Some(((velocity.transpose() * sigma_u * velocity)[(0, 0)], r * r))
+                let u = p.position.normalize();
+                let r = p.doppler + u.dot(velocity);
+                Some(PointResidual {
+                    c: (velocity.transpose() * sigma_u * velocity)[(0, 0)],
+                    r2: r * r / kept_variance,
+                    known: (u.transpose() * covariance * u)[(0, 0)],
+                })
             })
             .collect();
-        let n = pairs.len();
-        let factor = n as f64 / ((n as f64 - 3.0) * kept_variance);
-        (n > 3).then(|| ScanResiduals { points: pairs.into_iter().map(|(c, r2)| (c, r2 * factor)).collect() })
+        (residuals.len() > 3).then_some(ScanResiduals { points: residuals })
+    }
+}
+
+/// Largest ratio of a scan's mean squared residual about the prediction (its known part
+/// removed) to that about the scan's own fit, for the scan to be learnt from. Within the
+/// modelled range the fit absorbs at most about half of the direction noise (`A ≤ 0.5`,
+/// [`MAX_DIRECTION_SCALE`]), so a ratio beyond 2 is a prediction error the filter's
+/// covariance does not hold (extrinsics far off, a start the IMU model missed), which
+/// would otherwise read as radar noise.
+pub const MAX_PREDICTION_EXCESS: f64 = 2.0;
+
+impl ScanResiduals {
+    /// The ratio [`MAX_PREDICTION_EXCESS`] bounds: these residuals' mean `r² − known` over
+    /// the mean squared residual of the same `points` about the scan's least-squares fit
+    /// `fit`, corrected for its 3 degrees of freedom and `kept_variance`.
+    pub fn excess_over_fit(&self, points: &[RadarPoint], fit: &Vector3<f64>, kept_variance: f64) -> f64 {
+        let n = points.len() as f64;
+        let about_fit: f64 = points.iter().map(|p| (p.doppler + p.position.normalize().dot(fit)).powi(2)).sum::<f64>()
+            / ((n - 3.0) * kept_variance);
+        let about_prediction = self.points.iter().map(|p| p.r2 - p.known).sum::<f64>() / self.points.len() as f64;
+        about_prediction / about_fit.max(f64::MIN_POSITIVE)
     }
 }
 
@@ -120,9 +167,18 @@ impl DopplerNoiseLevel {
         self.estimate[0]
     }
 
-    /// `κ`: the true angular variance over the configured one (0 for exact directions).
+    /// `κ`: the true angular variance over the configured one (0 for exact directions), at
+    /// most [`MAX_DIRECTION_SCALE`].
     pub fn direction_scale(&self) -> f64 {
-        self.estimate[1]
+        self.estimate[1].min(MAX_DIRECTION_SCALE)
+    }
+
+    /// How much of the learnt `κ` lies beyond [`MAX_DIRECTION_SCALE`], as a fraction of
+    /// what is modelled: `(κ_learnt − κ)/κ` (0 below the cap). The attenuation beyond the
+    /// cap is not modelled, so the Doppler update carries it as noise
+    /// (models::EgoVelocityNoise::unmodelled_attenuation).
+    pub fn unmodelled_direction_share(&self) -> f64 {
+        (self.estimate[1] - MAX_DIRECTION_SCALE).max(0.0) / MAX_DIRECTION_SCALE
     }
 
     /// Adds one scan and refits. Scans of fewer than 4 points, or non-finite or negative
@@ -130,18 +186,17 @@ impl DopplerNoiseLevel {
     pub fn observe(&mut self, scan: &ScanResiduals) {
         self.normal *= FORGETTING;
         self.rhs *= FORGETTING;
-        let usable = scan.points.len() >= 4
-            && scan.points.iter().all(|(c, r2)| c.is_finite() && r2.is_finite() && *c >= 0.0 && *r2 >= 0.0);
-        if usable {
-            // Var(r²) = 2 (a + κ c)² at the current fit (floored so that a noise-free
-            // sensor's zero does not divide).
+        let valid = |p: &PointResidual| [p.c, p.r2, p.known].iter().all(|x| x.is_finite() && *x >= 0.0);
+        if scan.points.len() >= 4 && scan.points.iter().all(valid) {
+            // Var(r²) = 2 (a + κ c + known)² at the current fit (floored so that a
+            // noise-free sensor's zero does not divide).
             let floor = 1e-12 * self.prior_scale();
-            for &(c, r2) in &scan.points {
-                let x = Vector2::new(1.0, c);
-                let variance = self.estimate.dot(&x).max(floor);
+            for p in &scan.points {
+                let x = Vector2::new(1.0, p.c);
+                let variance = (self.estimate.dot(&x) + p.known).max(floor);
                 let weight = 1.0 / (2.0 * variance * variance);
                 self.normal += x * x.transpose() * weight;
-                self.rhs += x * (r2 * weight);
+                self.rhs += x * ((p.r2 - p.known) * weight);
             }
         }
         self.estimate = self.solve();
@@ -161,7 +216,7 @@ impl DopplerNoiseLevel {
         } else if x[1] < 0.0 {
             x = Vector2::new((b[0] / m[(0, 0)]).max(0.0), 0.0);
         }
-        x[1] = x[1].min(MAX_DIRECTION_SCALE);
+        x[1] = x[1].min(MAX_LEARNT_SCALE);
         x
     }
 }
@@ -178,14 +233,14 @@ mod tests {
         let points = (0..n)
             .map(|k| {
                 let ck = 2.0 * c * k as f64 / n as f64;
-                (ck, (a + kappa * ck) * rng.normal().powi(2))
+                PointResidual { c: ck, r2: (a + kappa * ck) * rng.normal().powi(2), known: 0.0 }
             })
             .collect();
         ScanResiduals { points }
     }
 
     fn uniform(n: usize, c: f64, r2: f64) -> ScanResiduals {
-        ScanResiduals { points: vec![(c, r2); n] }
+        ScanResiduals { points: vec![PointResidual { c, r2, known: 0.0 }; n] }
     }
 
     #[test]
@@ -228,11 +283,53 @@ mod tests {
     }
 
     #[test]
+    fn the_predictions_own_uncertainty_is_not_taken_for_radar_noise() {
+        // Residuals whose variance is a + κ c + known, with known the prediction's share.
+        let (a, kappa, c1, known) = (0.03f64.powi(2), 2.0, 2e-3, 0.02f64.powi(2));
+        let mut level = DopplerNoiseLevel::new(0.05, c1);
+        let mut rng = GaussianRng::new(5);
+        for k in 0..400 {
+            let mut scan = scan(&mut rng, 40, a, kappa, c1 * (0.2 + (k % 10) as f64 * 0.2));
+            for p in &mut scan.points {
+                p.r2 += known * rng.normal().powi(2);
+                p.known = known;
+            }
+            level.observe(&scan);
+        }
+        assert!((level.doppler_variance().sqrt() / 0.03 - 1.0).abs() < 0.05, "{}", level.doppler_variance().sqrt());
+        assert!((level.direction_scale() / kappa - 1.0).abs() < 0.1, "{}", level.direction_scale());
+    }
+
+    #[test]
+    fn about_prediction_adds_the_predictions_variance_and_undoes_the_clip() {
+        let noise = PointNoise::Isotropic { sigma: 0.05 };
+        let points: Vec<RadarPoint> = [(2.0, 0.0, 0.0), (0.0, 3.0, 0.0), (0.0, 0.0, 4.0), (1.0, 1.0, 1.0)]
+            .iter()
+            .map(|&(x, y, z)| RadarPoint { position: Vector3::new(x, y, z), doppler: 0.1, intensity: None })
+            .collect();
+        let v = Vector3::new(0.5, 0.0, 0.0);
+        let covariance = Matrix3::from_diagonal(&Vector3::new(1e-4, 2e-4, 3e-4));
+        let scan = ScanResiduals::about_prediction(&points, &v, &covariance, &noise, 0.5).unwrap();
+        let first = scan.points[0];
+        // Along x: r = 0.1 + 0.5, no direction term along the velocity, known = P_xx.
+        assert!((first.r2 - 0.36 / 0.5).abs() < 1e-12 && first.c.abs() < 1e-12 && (first.known - 1e-4).abs() < 1e-15);
+        let across = scan.points[1];
+        assert!((across.r2 - 0.01 / 0.5).abs() < 1e-12 && (across.known - 2e-4).abs() < 1e-15);
+        assert!((across.c - 0.25 * (0.05f64 / 3.0).powi(2)).abs() < 1e-12, "{}", across.c);
+        assert!(ScanResiduals::about_prediction(&points[..3], &v, &covariance, &noise, 1.0).is_none());
+    }
+
+    #[test]
     fn residuals_far_beyond_direction_noise_are_capped() {
         let mut level = DopplerNoiseLevel::new(0.05, 2e-3);
         for _ in 0..300 {
             level.observe(&uniform(30, 2e-3, 1.0));
         }
         assert_eq!(level.direction_scale(), MAX_DIRECTION_SCALE);
+        assert!(
+            level.unmodelled_direction_share() > 1.0,
+            "the rest is reported: {}",
+            level.unmodelled_direction_share()
+        );
     }
 }

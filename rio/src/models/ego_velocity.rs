@@ -49,7 +49,8 @@ pub struct EgoVelocity {
     pub gyro: Vector3<f64>,
     /// The scan's least-squares radar velocity `z`, radar frame, m/s (attenuated).
     pub measured: Vector3<f64>,
-    /// Its covariance `R = max(1, s²) Λ⁻¹`.
+    /// Its covariance `R = max(1, s²) Λ⁻¹ + u² (A v̂_R)(A v̂_R)ᵀ`, `u` the unmodelled share of
+    /// the attenuation ([`EgoVelocityNoise::unmodelled_attenuation`]).
     pub covariance: Matrix3<f64>,
     /// `s²`: the scan's weighted residual variance over what its noise model predicts.
     pub scatter: f64,
@@ -85,6 +86,11 @@ pub struct EgoVelocityNoise {
     /// `κ`: the true direction-noise variance over `point_noise`'s, for the attenuation
     /// (1: `point_noise` is the truth; 0: exact directions).
     pub direction_scale: f64,
+    /// The attenuation beyond `A`, as a fraction of it: the radar's directions are noisier
+    /// than `κ` models (doppler::noise_level caps it where the first-order attenuation
+    /// stops holding). The measurement's covariance carries it, `+ u² (A v̂)(A v̂)ᵀ`
+    /// (docs/rio-models.md, "Radar noise from the data"); 0: none.
+    pub unmodelled_attenuation: f64,
     /// The fraction of a static point's residual variance left by the selection of the
     /// points (1: none; doppler::static_points::clipped_variance for a clip).
     pub kept_variance: f64,
@@ -93,7 +99,13 @@ pub struct EgoVelocityNoise {
 impl EgoVelocityNoise {
     /// The configured noise taken as the truth, points not clipped.
     pub fn configured(doppler_sigma: f64, point_noise: PointNoise) -> Self {
-        EgoVelocityNoise { doppler_sigma, point_noise, direction_scale: 1.0, kept_variance: 1.0 }
+        EgoVelocityNoise {
+            doppler_sigma,
+            point_noise,
+            direction_scale: 1.0,
+            unmodelled_attenuation: 0.0,
+            kept_variance: 1.0,
+        }
     }
 }
 
@@ -160,6 +172,10 @@ impl EgoVelocity {
         let inverse = 0.5 * (inverse + inverse.transpose());
         let measured = inverse * rhs;
         let scatter = residual_variance_ratio(&weighted, &measured) / noise.kept_variance;
+        let attenuation = inverse * spurious;
+        // What the attenuation misses, `u A v̂`, is noise to the update.
+        let missed = attenuation * v_hat * noise.unmodelled_attenuation;
+        let unmodelled = missed * missed.transpose();
         Ok(EgoVelocity {
             velocity: imu.velocity,
             orientation: imu.orientation,
@@ -167,8 +183,8 @@ impl EgoVelocity {
             extrinsics,
             gyro,
             measured,
-            covariance: inverse * scatter.max(1.0),
-            attenuation: inverse * spurious,
+            covariance: inverse * scatter.max(1.0) + unmodelled,
+            attenuation,
             scatter,
             probability: DEFAULT_GATE_PROBABILITY,
             time_offset: None,
@@ -180,6 +196,29 @@ impl EgoVelocity {
     /// update uses `z` and the attenuated prediction. None if `I − A` is singular.
     pub fn compensated(&self) -> Option<Vector3<f64>> {
         (Matrix3::identity() - self.attenuation).try_inverse().map(|m| m * self.measured)
+    }
+}
+
+impl EgoVelocity {
+    /// The radar velocity the filter predicts for this scan, `v_R(x̂)` (not attenuated),
+    /// and its covariance `J P Jᵀ` under the filter's covariance, radar frame. The Doppler
+    /// residuals about it measure the radar's noise plus this covariance, and nothing of
+    /// the scan's own fit (doppler::noise_level).
+    pub fn predicted(&self, filter: &mut eskf::Filter) -> Result<(Vector3<f64>, Matrix3<f64>)> {
+        let state = filter.state();
+        let v =
+            RadarVelocity::at(state, self.velocity, self.orientation, self.gyro_bias, &self.extrinsics, &self.gyro)?;
+        let mut lin = Linearization::new(3);
+        lin.set_jacobian(self.velocity, 0, &v.d_velocity);
+        lin.set_jacobian(self.orientation, 0, &v.d_orientation);
+        lin.set_jacobian(self.gyro_bias, 0, &v.d_gyro_bias);
+        lin.set_jacobian(self.extrinsics.translation, 0, &v.d_translation);
+        lin.set_jacobian(self.extrinsics.rotation, 0, &v.d_rotation);
+        if let Some(shift) = &self.time_offset {
+            lin.set_jacobian(shift.block, 0, &shift.rate);
+        }
+        let covariance = filter.prediction_covariance(&lin)?;
+        Ok((v.value, Matrix3::from_fn(|i, j| covariance[(i, j)])))
     }
 }
 

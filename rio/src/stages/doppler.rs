@@ -4,7 +4,7 @@
 
 use super::counts;
 use crate::config::{DopplerModel, RadarNoiseConfig, RioConfig};
-use crate::doppler::noise_level::{DopplerNoiseLevel, ScanResiduals};
+use crate::doppler::noise_level::{DopplerNoiseLevel, ScanResiduals, MAX_PREDICTION_EXCESS};
 use crate::doppler::ransac::{estimate_ego_velocity, RansacConfig};
 use crate::doppler::static_points::{clipped_variance, select_static};
 use crate::doppler::unwrap::{unwrap_points, DopplerUnwrapConfig};
@@ -69,9 +69,12 @@ impl DopplerStage {
     }
 
     /// The radar noise learnt so far: Doppler σ (m/s) and the ratio of the true angular σ
-    /// to the configured one (docs/rio-models.md, "Radar noise from the data").
+    /// to the configured one, beyond what the attenuation models included
+    /// (docs/rio-models.md, "Radar noise from the data").
     pub fn learnt_noise(&self) -> (f64, f64) {
-        (self.noise_level.doppler_variance().sqrt(), self.noise_level.direction_scale().sqrt())
+        let level = &self.noise_level;
+        let kappa = level.direction_scale() * (1.0 + level.unmodelled_direction_share());
+        (level.doppler_variance().sqrt(), kappa.sqrt())
     }
 }
 
@@ -184,6 +187,7 @@ impl DopplerStage {
             doppler_sigma: learnt.doppler_variance().sqrt().max(self.config.radar.doppler_sigma),
             point_noise: self.config.radar.point_noise().with_angles_scaled(working_kappa.sqrt()),
             direction_scale: kappa / working_kappa,
+            unmodelled_attenuation: learnt.unmodelled_direction_share(),
             kept_variance,
         }
     }
@@ -233,9 +237,9 @@ impl DopplerStage {
         model.probability = self.config.gate_probability;
         model.time_offset = time_shift(ctx)?;
         // Every static scene teaches the noise level, whether or not the filter agrees with
-        // it: its residuals are about its own fit, and learning only from accepted scans
-        // would keep the scans whose attenuation the current level under-models out.
-        self.learn_noise(inliers, &model, noise.kept_variance);
+        // it: learning only from accepted scans would keep the scans whose attenuation the
+        // current level under-models out.
+        self.learn_noise(ctx, inliers, &model, noise.kept_variance)?;
         let update = ctx.filter.update(&model)?;
         report.set("doppler_nis", update.groups.first().map_or(0.0, |g| g.statistic));
         let mut whole = counts(&update);
@@ -278,13 +282,23 @@ impl DopplerStage {
         Ok(whole)
     }
 
-    /// Adds the scan's residuals about its compensated velocity to the noise level
-    /// (doppler::noise_level), the direction terms at the configured angular noise.
-    fn learn_noise(&mut self, inliers: &[RadarPoint], model: &EgoVelocity, kept_variance: f64) {
-        let v = model.compensated().unwrap_or(model.measured);
-        if let Some(scan) = ScanResiduals::of(inliers, &v, &self.config.radar.point_noise(), kept_variance) {
-            self.noise_level.observe(&scan);
+    /// Adds the scan's residuals about the filter's predicted radar velocity to the noise
+    /// level (doppler::noise_level), the direction terms at the configured angular noise.
+    fn learn_noise(
+        &mut self,
+        ctx: &mut StageContext,
+        inliers: &[RadarPoint],
+        model: &EgoVelocity,
+        kept_variance: f64,
+    ) -> Result<()> {
+        let (v, covariance) = model.predicted(ctx.filter)?;
+        let configured = self.config.radar.point_noise();
+        if let Some(scan) = ScanResiduals::about_prediction(inliers, &v, &covariance, &configured, kept_variance) {
+            if scan.excess_over_fit(inliers, &model.measured, kept_variance) <= MAX_PREDICTION_EXCESS {
+                self.noise_level.observe(&scan);
+            }
         }
+        Ok(())
     }
 }
 
