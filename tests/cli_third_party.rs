@@ -27,8 +27,11 @@ fn scratch(tag: &str) -> PathBuf {
 /// A copy of the sensor files of `dataset` alone: what a user without ground truth has.
 fn without_ground_truth(dataset: &Path, tag: &str) -> PathBuf {
     let dir = scratch(&format!("{tag}-input"));
-    for f in ["imu.csv", "radar.csv", "calibration.toml"] {
-        std::fs::copy(dataset.join(f), dir.join(f)).unwrap();
+    // The sensors as a user has them (the barometer where the flight has one), no truth.
+    for f in ["imu.csv", "radar.csv", "calibration.toml", "baro.csv"] {
+        if f != "baro.csv" || dataset.join(f).exists() {
+            std::fs::copy(dataset.join(f), dir.join(f)).unwrap();
+        }
     }
     dir
 }
@@ -92,7 +95,7 @@ fn without_ground_truth_flight_a_is_the_run_that_starts_from_it() {
     let (d_with, d_without) = (metric(&m_with, "final_drift_percent"), metric(&m_without, "final_drift_percent"));
     eprintln!("flight-a final drift: {d_without:.3} % without ground truth, {d_with:.3} % from it");
     // The start defines the world frame either way; flight-a starts at the origin with
-    // identity orientation, so both runs are one (measured: identical, 0.51 %).
+    // identity orientation, so both runs are one (measured: identical, 0.46 %).
     assert!((d_with - d_without).abs() < 0.1, "{d_without} % vs {d_with} %");
     assert!(d_without < 1.0, "{d_without} %");
     // The flight rests for its first 3 s: the yaw moves only as the gyroscope says.
@@ -128,9 +131,9 @@ fn the_defaults_track_the_noise_free_flight_as_they_track_a_noisy_one() {
 fn an_unknown_noisier_radar_keeps_its_doppler_points() {
     let Some(dataset) = shared("flight-b") else { return };
     // flight-b: noise not given (about twice the defaults' angular noise), 10 Hz, faster,
-    // the calibration off by up to 25 cm and 15°. Measured on the defaults: 0.69 %
-    // final drift, SE(3) ATE 0.22 m, calibration 2.6 cm and 3.4° off, 4.4 % of the
-    // Doppler points rejected (48 % before the noise was learnt from the data).
+    // the calibration off by up to 25 cm and 15°, with its barometer. Measured on the
+    // defaults: 0.52 % final drift, SE(3) ATE 0.16 m, calibration 2.7 cm and 4.7° off,
+    // 3.1 % of the Doppler points rejected (48 % before the noise was learnt from the data).
     let out = run(&without_ground_truth(&dataset, "b"), None, "b");
     let m = evaluate(&out, &dataset);
     let drift = metric(&m, "final_drift_percent");

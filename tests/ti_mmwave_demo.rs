@@ -2,7 +2,7 @@
 //! a barometer, hand-carried, no ground truth) as a user runs it: `rio run` on the bag
 //! with the calibration.toml beside it, the defaults. Checked without ground truth: the
 //! height against the barometer's (2 s averages), no jump while the sensor rests before
-//! it is picked up, and the radar's Doppler kept while it moves. Skipped where
+//! it is picked up and after it is put down, and the radar's Doppler kept while it moves. Skipped where
 //! shared/data is not beside the repository.
 
 use std::path::{Path, PathBuf};
@@ -61,14 +61,18 @@ fn the_real_recording_keeps_its_height_rests_still_and_keeps_its_dopplers() {
     let worst = est.iter().zip(&baro).map(|(e, h)| ((e - est[0]) - (h - baro[0])).abs()).fold(0.0, f64::max);
     eprintln!("height: worst 2 s mean off the barometer's {worst:.2} m");
     assert!(worst <= 0.5, "{worst} m off the barometer");
-    // At rest before it is picked up (the first 11 s): no step over 5 cm between scans.
+    // At rest before it is picked up (the first 11 s) and after it is put down (the last
+    // 5 s): no step over 5 cm between scans.
     let scans = columns(&out.join("scans.csv"), &["t", "ransac_inliers", "doppler_accepted"]);
     let at = |col: &Vec<f64>, x: f64| col[t.partition_point(|ti| *ti < x).min(t.len() - 1)];
     let pos = |x: f64| nalgebra::Vector3::new(at(&s[1], x), at(&s[2], x), at(pz, x));
-    let first: Vec<f64> = scans[0].iter().copied().filter(|x| x - t[0] < 11.0).collect();
-    let step = first.windows(2).map(|w| (pos(w[1]) - pos(w[0])).norm()).fold(0.0, f64::max);
-    eprintln!("rest: largest step between scans in the first 11 s {:.1} cm", step * 100.0);
-    assert!(step <= 0.05, "{step} m step at rest");
+    let end = scans[0][scans[0].len() - 1];
+    for (name, rest) in [("first 11 s", t[0]..t[0] + 11.0), ("last 5 s", end - 5.0..end + 1.0)] {
+        let times: Vec<f64> = scans[0].iter().copied().filter(|x| rest.contains(x)).collect();
+        let step = times.windows(2).map(|w| (pos(w[1]) - pos(w[0])).norm()).fold(0.0, f64::max);
+        eprintln!("rest: largest step between scans in the {name} {:.1} cm", step * 100.0);
+        assert!(times.len() > 40 && step <= 0.05, "{step} m step at rest in the {name}");
+    }
     // Moving (over 0.2 m/s) with 6 or more RANSAC inliers: at least 90 % give a Doppler update.
     let moving: Vec<usize> = (0..scans[0].len())
         .filter(|&k| scans[1][k] >= 6.0 && at(&s[4], scans[0][k]).hypot(at(&s[5], scans[0][k])) > 0.2)
