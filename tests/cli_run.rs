@@ -51,6 +51,10 @@ fn check_output_folder(out: &Path) {
     assert!(!truth.is_empty());
     let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
     assert!(summary.contains("ATE RMSE"), "{summary}");
+    // The radar noise it learnt, beside the configured: the simulated radar's 1.5° and 3°.
+    let angular = summary.lines().find(|l| l.trim_start().starts_with("angular noise")).expect("learnt noise");
+    let scale: f64 = angular.split_whitespace().nth(2).unwrap().parse().unwrap();
+    assert!((scale - 1.0).abs() < 0.1, "{angular}");
     check_scans_csv(&out.join("scans.csv"));
 }
 

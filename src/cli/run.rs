@@ -123,6 +123,7 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
         prepare: input.prepare,
         read_warnings: input.read_warnings,
         estimator_noise,
+        radar: &config.radar,
         out: &out,
     });
     let ground_truth = match input.truth_file {

@@ -1,5 +1,6 @@
 //! The summary table printed at the end of a run (and saved as summary.txt).
 
+use rio::config::RadarNoiseConfig;
 use rio_cli::run::{position_errors, RunOutput};
 use sensors::{Extrinsics, StampedPose};
 use std::fmt::Write;
@@ -23,6 +24,8 @@ pub struct SummaryInput<'a> {
     pub read_warnings: Vec<String>,
     /// The estimator's noise model, e.g. "defaults (RioConfig::default(), ...)".
     pub estimator_noise: String,
+    /// The radar noise the estimator was configured with (beside what it learnt).
+    pub radar: &'a RadarNoiseConfig,
     pub out: &'a RunOutput,
 }
 
@@ -87,6 +90,7 @@ fn write_summary(t: &mut String, s: &SummaryInput) -> std::fmt::Result {
     let ext_deg = out.final_extrinsics.rotation.angle_to(&reference.rotation).to_degrees();
     writeln!(t, "    {label} {:>8.3} m   {:>6.2} deg", ext_m, ext_deg)?;
 
+    write_learnt_noise(t, out, s.radar)?;
     write_updates(t, out)?;
     let mut scan_ms: Vec<f64> = out.scans.iter().map(|s| s.processing_s * 1e3).collect();
     scan_ms.sort_by(f64::total_cmp);
@@ -110,6 +114,25 @@ fn write_summary(t: &mut String, s: &SummaryInput) -> std::fmt::Result {
         writeln!(t, "  {} warnings, first: {}", out.warnings.len(), out.warnings[0])?;
     }
     Ok(())
+}
+
+/// The radar noise the Doppler stage learnt by the last scan, beside the configured: what a
+/// user who does not know their radar's noise can put into `[radar]`.
+fn write_learnt_noise(t: &mut String, out: &RunOutput, radar: &RadarNoiseConfig) -> std::fmt::Result {
+    let last = |key| out.scans.iter().rev().find_map(|s| s.value(key));
+    let (Some(sigma), Some(scale)) = (last("learnt_doppler_sigma"), last("learnt_angle_scale")) else {
+        return Ok(());
+    };
+    writeln!(t, "  radar noise learnt from the scans (configured)")?;
+    writeln!(t, "    Doppler sigma          {sigma:>8.3} m/s ({:.3})", radar.doppler_sigma)?;
+    writeln!(
+        t,
+        "    angular noise          {scale:>8.2} x   (azimuth {:.1} deg, elevation {:.1} deg; configured {:.1}, {:.1})",
+        scale * radar.azimuth_sigma_deg,
+        scale * radar.elevation_sigma_deg,
+        radar.azimuth_sigma_deg,
+        radar.elevation_sigma_deg
+    )
 }
 
 /// Updates accepted (rejected) per scan stage, then per sensor stage.
