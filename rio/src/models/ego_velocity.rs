@@ -191,15 +191,6 @@ impl EgoVelocity {
         })
     }
 
-    /// The scan's radar velocity with the attenuation undone, `(I − A)⁻¹ z` (unbiased to
-    /// first order; its covariance is larger than `R`). For reports and plots; the
-    /// update uses `z` and the attenuated prediction. None if `I − A` is singular.
-    pub fn compensated(&self) -> Option<Vector3<f64>> {
-        (Matrix3::identity() - self.attenuation).try_inverse().map(|m| m * self.measured)
-    }
-}
-
-impl EgoVelocity {
     /// The radar velocity the filter predicts for this scan, `v_R(x̂)` (not attenuated),
     /// and its covariance `J P Jᵀ` under the filter's covariance, radar frame. The Doppler
     /// residuals about it measure the radar's noise plus this covariance, and nothing of
@@ -219,6 +210,13 @@ impl EgoVelocity {
         }
         let covariance = filter.prediction_covariance(&lin)?;
         Ok((v.value, Matrix3::from_fn(|i, j| covariance[(i, j)])))
+    }
+
+    /// The scan's radar velocity with the attenuation undone, `(I − A)⁻¹ z` (unbiased to
+    /// first order; its covariance is larger than `R`). For reports and plots; the
+    /// update uses `z` and the attenuated prediction. None if `I − A` is singular.
+    pub fn compensated(&self) -> Option<Vector3<f64>> {
+        (Matrix3::identity() - self.attenuation).try_inverse().map(|m| m * self.measured)
     }
 }
 
