@@ -484,14 +484,12 @@ impl Filter {
         }
         let ids: Vec<AnyBlockId> = blocks.iter().map(|j| j.block).collect();
         let p = self.covariance_of(&ids)?;
-        let h = DMatrix::from_fn(m, p.nrows(), |r, c| {
-            let (mut block, mut col) = (0, c);
-            while col >= blocks[block].h.ncols() {
-                col -= blocks[block].h.ncols();
-                block += 1;
-            }
-            blocks[block].h[(r, col)]
-        });
+        let mut h = DMatrix::zeros(m, p.nrows());
+        let mut col = 0;
+        for j in &blocks {
+            h.view_mut((0, col), (m, j.h.ncols())).copy_from(&j.h);
+            col += j.h.ncols();
+        }
         let hph = &h * p * h.transpose();
         Ok(0.5 * (&hph + hph.transpose()))
     }

@@ -48,6 +48,27 @@ fn random_matrix(rows: usize, cols: usize, seed: &[f64]) -> DMatrix<f64> {
     DMatrix::from_fn(rows, cols, |i, j| seed[(i * 31 + j * 17) % seed.len()] * (1.0 + ((i + 2 * j) % 3) as f64 * 0.1))
 }
 
+/// A linearisation with random Jacobians on `ids` (`cols` error-state columns in all), and
+/// the same Jacobians side by side as one compact matrix.
+fn random_jacobian(
+    f: &Filter,
+    ids: &[eskf::AnyBlockId],
+    cols: usize,
+    rows: usize,
+    seed: &[f64],
+) -> (Linearization, DMatrix<f64>) {
+    let mut lin = Linearization::new(rows);
+    let (mut col, mut h_compact) = (0, DMatrix::zeros(rows, cols));
+    for b in ids {
+        let dof = f.state().dof(*b).unwrap();
+        let hb = random_matrix(rows, dof, &seed[col % seed.len()..]);
+        h_compact.view_mut((0, col), (rows, dof)).copy_from(&hb);
+        lin.set_jacobian(*b, 0, &hb);
+        col += dof;
+    }
+    (lin, h_compact)
+}
+
 proptest! {
     #![proptest_config(cases())]
 
@@ -83,16 +104,7 @@ proptest! {
         let (ids, index) = subset(&f, mask);
         prop_assume!(!index.is_empty());
         let n = f.state().dim();
-        let mut lin = Linearization::new(rows);
-        let mut col = 0;
-        let mut h_compact = DMatrix::zeros(rows, index.len());
-        for b in &ids {
-            let dof = f.state().dof(*b).unwrap();
-            let hb = random_matrix(rows, dof, &seed[col % seed.len()..]);
-            h_compact.view_mut((0, col), (rows, dof)).copy_from(&hb);
-            lin.set_jacobian(*b, 0, &hb);
-            col += dof;
-        }
+        let (mut lin, h_compact) = random_jacobian(&f, &ids, index.len(), rows, &seed);
         for i in 0..rows {
             lin.residual[i] = seed[i % seed.len()] * 0.1;
             lin.set_variance(i, 0.05 + 0.01 * i as f64);
@@ -116,15 +128,7 @@ proptest! {
         let (ids, index) = subset(&f, mask);
         prop_assume!(!index.is_empty());
         let n = f.state().dim();
-        let mut lin = Linearization::new(rows);
-        let (mut col, mut h_compact) = (0, DMatrix::zeros(rows, index.len()));
-        for b in &ids {
-            let dof = f.state().dof(*b).unwrap();
-            let hb = random_matrix(rows, dof, &seed[col % seed.len()..]);
-            h_compact.view_mut((0, col), (rows, dof)).copy_from(&hb);
-            lin.set_jacobian(*b, 0, &hb);
-            col += dof;
-        }
+        let (lin, h_compact) = random_jacobian(&f, &ids, index.len(), rows, &seed);
         let h = dense::widen(n, &index, &h_compact);
         let p = p_of(&mut f);
         let want = &h * &p * h.transpose();

@@ -178,7 +178,12 @@ impl DopplerNoiseLevel {
     /// cap is not modelled, so the Doppler update carries it as noise
     /// (models::EgoVelocityNoise::unmodelled_attenuation).
     pub fn unmodelled_direction_share(&self) -> f64 {
-        (self.estimate[1] - MAX_DIRECTION_SCALE).max(0.0) / MAX_DIRECTION_SCALE
+        (self.learnt_direction_scale() - MAX_DIRECTION_SCALE).max(0.0) / MAX_DIRECTION_SCALE
+    }
+
+    /// `κ` as learnt, beyond [`MAX_DIRECTION_SCALE`] too (what the radar shows, for reports).
+    pub fn learnt_direction_scale(&self) -> f64 {
+        self.estimate[1]
     }
 
     /// Adds one scan and refits. Scans of fewer than 4 points, or non-finite or negative

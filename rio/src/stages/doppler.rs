@@ -73,8 +73,7 @@ impl DopplerStage {
     /// (docs/rio-models.md, "Radar noise from the data").
     pub fn learnt_noise(&self) -> (f64, f64) {
         let level = &self.noise_level;
-        let kappa = level.direction_scale() * (1.0 + level.unmodelled_direction_share());
-        (level.doppler_variance().sqrt(), kappa.sqrt())
+        (level.doppler_variance().sqrt(), level.learnt_direction_scale().sqrt())
     }
 }
 

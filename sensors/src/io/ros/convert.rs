@@ -179,6 +179,19 @@ impl RosConverter {
         }
     }
 
+    /// The stamp source of the radar's (or the IMU's) messages: the configured one, or the
+    /// one [`Self::choose`] picks from the first message's `stamp` and keeps.
+    fn stamp_source(&mut self, radar: bool, stamp: Time, report: &mut ReadReport) -> StampSource {
+        let known = if radar { &self.radar_stamp } else { &self.imu_stamp };
+        if let Some(s) = known {
+            return s.clone();
+        }
+        let topic = if radar { &self.radar_topic } else { &self.imu_topic };
+        let chosen = self.choose(topic, stamp, radar, report);
+        *(if radar { &mut self.radar_stamp } else { &mut self.imu_stamp }) = Some(chosen.clone());
+        chosen
+    }
+
     fn choose(&self, topic: &str, stamp: Time, radar: bool, report: &mut ReadReport) -> StampSource {
         let (source, reason) = if stamp != Time::ZERO {
             (StampSource::Header, "header stamps are set")
@@ -231,14 +244,7 @@ impl RosConverter {
 
     fn imu(&mut self, record_time: Time, d: &mut Decoder, report: &mut ReadReport) -> Result<Record, ReadErrorKind> {
         let m = msgs::decode_imu(d).map_err(ReadErrorKind::BadMessage)?;
-        let src = match &self.imu_stamp {
-            Some(s) => s.clone(),
-            None => {
-                let s = self.choose(&self.imu_topic.clone(), m.header.stamp, false, report);
-                self.imu_stamp = Some(s.clone());
-                s
-            }
-        };
+        let src = self.stamp_source(false, m.header.stamp, report);
         let t = match src {
             StampSource::RecordTime => record_time,
             _ => Time(Self::stamp_or_err(m.header.stamp, "IMU")?.0 + self.opts.imu_time_offset_ns),
@@ -259,14 +265,7 @@ impl RosConverter {
         report: &mut ReadReport,
     ) -> Result<Option<Record>, ReadErrorKind> {
         let c = msgs::decode_pointcloud2(d).map_err(ReadErrorKind::BadMessage)?;
-        let src = match &self.radar_stamp {
-            Some(s) => s.clone(),
-            None => {
-                let s = self.choose(&self.radar_topic.clone(), c.header.stamp, true, report);
-                self.radar_stamp = Some(s.clone());
-                s
-            }
-        };
+        let src = self.stamp_source(true, c.header.stamp, report);
         let t = match src {
             StampSource::RecordTime => record_time,
             StampSource::Trigger => {
