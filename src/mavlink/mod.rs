@@ -6,7 +6,10 @@
 //! - [`messages`]: the ODOMETRY and HEARTBEAT payloads (field order from pymavlink's common.xml);
 //! - [`convert`]: our world (z up, taken as ENU) and IMU body (FLU) to MAVLink's NED / FRD;
 //! - [`udp`]: the `udp:HOST:PORT` endpoint and the socket;
-//! - [`bridge`]: estimates to messages, with the send rate limit and the pacing.
+//! - [`bridge`]: estimates to messages, with the send rate limit and the pacing;
+//! - [`parse`]: MAVLink 1 and 2 packets out of received bytes, CRC-checked;
+//! - [`imu`]: the HIGHRES_IMU, SCALED_IMU and TIMESYNC messages `rio live` reads;
+//! - [`clock`]: the autopilot's clock against the host's (TIMESYNC, or receive times).
 //!
 //! The framing is hand-written (about 60 lines) rather than taken from a crate: the
 //! `mavlink` crate generates every dialect's messages at build time, which is a heavy
@@ -16,9 +19,12 @@
 //! formulas and the autopilot parameters.
 
 pub mod bridge;
+pub mod clock;
 pub mod convert;
 pub mod framing;
+pub mod imu;
 pub mod messages;
+pub mod parse;
 pub mod udp;
 
 pub use bridge::{Bridge, BridgeConfig, BridgeStats, GyroCursor, Pace};
