@@ -2,6 +2,7 @@
 
 pub mod eval;
 pub mod fly;
+pub mod live;
 pub mod mavlink;
 pub mod montecarlo;
 pub mod report;

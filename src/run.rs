@@ -31,7 +31,7 @@ pub enum Start {
 /// (acceleration rising from zero) is resolved late: up to 0.8 s after it at the
 /// drone noise, 2.4-6.6 s at three times it (docs/imu.md). The bound keeps the start
 /// inside any rest of this length, whatever the vibration.
-const REST_SEARCH_S: f64 = 2.0;
+pub const REST_SEARCH_S: f64 = 2.0;
 
 fn initial_state(records: &[Record], start: Start, filter_noise: &ImuNoise) -> eskf::Result<(ImuInit, ImuSample)> {
     let imu: Vec<ImuSample> =
@@ -50,22 +50,30 @@ fn initial_state(records: &[Record], start: Start, filter_noise: &ImuNoise) -> e
             };
             Ok((init_from_state(first.t, state, &InitSigmas::default()), first))
         }
-        Start::Rest { reference } => {
-            let window: Vec<ImuSample> =
-                imu.iter().take_while(|s| s.t.seconds_since(first.t) <= REST_SEARCH_S).copied().collect();
-            // The detector measures the noise in the data; the filter's densities are its floor.
-            let (mut init, period) = init_from_rest(&window, filter_noise, &RestInitConfig::default())
-                .map_err(|e| eskf::FilterError::model("initialisation", e.to_string()))?;
-            // The start defines the world frame (sensors::imu::define_world_frame): at the
-            // reference's position and yaw when there is one, else at the origin with zero
-            // yaw; either way with no gauge uncertainty, so a run with a reference is the
-            // run without one moved to the reference's pose.
-            let (position, yaw) =
-                reference.map_or((Vector3::zeros(), 0.0), |r| (r.position, r.orientation.euler_angles().2));
-            define_world_frame(&mut init, position, yaw);
-            Ok((init, window[period.last]))
-        }
+        Start::Rest { reference } => start_from_rest(&imu, filter_noise, reference)
+            .map_err(|e| eskf::FilterError::model("initialisation", e.to_string())),
     }
+}
+
+/// The filter's start from the rest at the beginning of `imu` (the first [`REST_SEARCH_S`]
+/// of it searched): roll, pitch and the biases from the rest, and the IMU sample the filter
+/// starts at (the rest's last). The start defines the world frame
+/// (sensors::imu::define_world_frame): at the reference's position and yaw when there is
+/// one, else at the origin with zero yaw; either way with no gauge uncertainty, so a run
+/// with a reference is the run without one moved to the reference's pose.
+pub fn start_from_rest(
+    imu: &[ImuSample],
+    filter_noise: &ImuNoise,
+    reference: Option<StampedPose>,
+) -> Result<(ImuInit, ImuSample), sensors::imu::InitError> {
+    let first = imu.first().map_or(Time(0), |s| s.t);
+    let window: Vec<ImuSample> =
+        imu.iter().take_while(|s| s.t.seconds_since(first) <= REST_SEARCH_S).copied().collect();
+    // The detector measures the noise in the data; the filter's densities are its floor.
+    let (mut init, period) = init_from_rest(&window, filter_noise, &RestInitConfig::default())?;
+    let (position, yaw) = reference.map_or((Vector3::zeros(), 0.0), |r| (r.position, r.orientation.euler_angles().2));
+    define_world_frame(&mut init, position, yaw);
+    Ok((init, window[period.last]))
 }
 
 /// One estimate at IMU rate.

@@ -60,6 +60,11 @@ pub enum Command {
     /// IMU jitter and delays; prints the paper's table I and writes plots (docs/fly.md).
     #[command(after_help = super::fly::FLY_EXAMPLES)]
     Fly(super::fly::FlyArgs),
+    /// Fly it without ROS: the TI radar's UART and the autopilot's MAVLink IMU in, the
+    /// estimate out as MAVLink ODOMETRY, a status line once a second, the output folder at
+    /// the stop (docs/live.md).
+    #[command(after_help = super::live::LIVE_EXAMPLES)]
+    Live(super::live::LiveArgs),
 }
 
 /// Where `rio montecarlo` writes by default.

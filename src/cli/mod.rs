@@ -5,6 +5,7 @@ pub mod args;
 pub mod error;
 pub mod eval;
 pub mod fly;
+pub mod live;
 pub mod montecarlo;
 pub mod output;
 pub mod progress;
@@ -28,6 +29,7 @@ pub fn dispatch(cli: Cli) -> CliResult<()> {
         Some(Command::Eval(a)) => eval::eval_command(&a),
         Some(Command::Montecarlo(a)) => montecarlo::montecarlo_command(&a),
         Some(Command::Fly(a)) => fly::fly_command(&a),
+        Some(Command::Live(a)) => live::live_command(&a),
     }
 }
 

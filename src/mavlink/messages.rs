@@ -1,4 +1,5 @@
-//! The two messages the bridge sends, laid out as pymavlink 2.4.50's common.xml / minimal.xml
+//! The messages `rio` sends (ODOMETRY and HEARTBEAT from the bridge, COMMAND_LONG from
+//! `rio live` to ask for the IMU stream), laid out as pymavlink 2.4.50's common.xml / minimal.xml
 //! define them (fields in wire order: sorted by type size, largest first, stable; extension
 //! fields last in declaration order). The ids, CRC_EXTRA bytes and enum values below are
 //! copied from pymavlink's generated dialect (`pymavlink.dialects.v20.common`).
@@ -116,10 +117,58 @@ impl MavMessage for Heartbeat {
     }
 }
 
+/// MAV_CMD_SET_MESSAGE_INTERVAL: param1 the message id, param2 the interval in µs.
+pub const MAV_CMD_SET_MESSAGE_INTERVAL: u16 = 511;
+
+/// COMMAND_LONG (#76).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CommandLong {
+    pub target_system: u8,
+    pub target_component: u8,
+    pub command: u16,
+    pub confirmation: u8,
+    pub params: [f32; 7],
+}
+
+impl CommandLong {
+    /// Asks `target` to stream message `message_id` every `interval_us`.
+    pub fn set_message_interval(target_system: u8, target_component: u8, message_id: u32, interval_us: f32) -> Self {
+        let mut params = [0.0; 7];
+        params[0] = message_id as f32;
+        params[1] = interval_us;
+        CommandLong { target_system, target_component, command: MAV_CMD_SET_MESSAGE_INTERVAL, confirmation: 0, params }
+    }
+}
+
+impl MavMessage for CommandLong {
+    const ID: u32 = 76;
+    const CRC_EXTRA: u8 = 152;
+    fn payload(&self) -> Vec<u8> {
+        let mut p = Vec::with_capacity(33);
+        for v in self.params {
+            p.extend_from_slice(&v.to_le_bytes());
+        }
+        p.extend_from_slice(&self.command.to_le_bytes());
+        p.extend_from_slice(&[self.target_system, self.target_component, self.confirmation]);
+        p
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::mavlink::framing::Framer;
+
+    #[test]
+    fn set_message_interval_matches_pymavlink_bytes() {
+        // pymavlink 2.4.50: command_long_encode(1, 1, 511, 0, 105, 5000, 0, 0, 0, 0, 0), seq 0.
+        let reference = [
+            253, 32, 0, 0, 0, 1, 1, 76, 0, 0, 0, 0, 210, 66, 0, 64, 156, 69, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+            0, 0, 0, 0, 0, 0, 255, 1, 1, 1, 244, 44,
+        ];
+        let mut framer = Framer::new(1, 1);
+        assert_eq!(framer.frame(&CommandLong::set_message_interval(1, 1, 105, 5000.0)), reference.to_vec());
+    }
 
     /// The ODOMETRY of the reference packets below.
     fn reference_odometry() -> Odometry {

@@ -30,5 +30,5 @@ pub mod udp;
 pub use bridge::{Bridge, BridgeConfig, BridgeStats, GyroCursor, Pace};
 pub use convert::{to_odometry, MavFrameChoice};
 pub use framing::{crc_x25, Framer};
-pub use messages::{Heartbeat, Odometry};
+pub use messages::{CommandLong, Heartbeat, Odometry};
 pub use udp::{Endpoint, EndpointError, UdpSink};

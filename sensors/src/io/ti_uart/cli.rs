@@ -58,7 +58,7 @@ pub fn commands(cfg: &str) -> Vec<(usize, String)> {
 
 /// Sends every command of `cfg` to `port` and waits for each reply, up to `timeout` per
 /// command; stops at the first refused or unanswered one. `port` reads with a short timeout
-/// of its own (a serial port opened by [`open_serial`](super::open_serial) does), returning
+/// of its own (a serial port opened by [`open_serial`](crate::io::open_serial) does), returning
 /// `TimedOut` or `WouldBlock` when nothing arrived.
 pub fn send_config<P: Read + Write>(port: &mut P, cfg: &str, timeout: Duration) -> Result<Vec<CliReply>, CliError> {
     let mut replies = Vec::new();
@@ -101,7 +101,8 @@ fn judge(text: &str, command: &str) -> Option<(Result<CliOutcome, ()>, String)> 
     let text = text.find(command).map_or(text, |i| &text[i + command.len()..]);
     let lines: Vec<&str> = text.lines().map(|l| l.trim().trim_start_matches("mmwDemo:/>").trim()).collect();
     // The last line is only final once a line break or the prompt follows it.
-    let complete = if text.ends_with('\n') || text.ends_with("mmwDemo:/>") { lines.len() } else { lines.len().saturating_sub(1) };
+    let complete =
+        if text.ends_with('\n') || text.ends_with("mmwDemo:/>") { lines.len() } else { lines.len().saturating_sub(1) };
     let said: Vec<&str> = lines[..complete].iter().copied().filter(|l| !l.is_empty()).collect();
     let reply = said.join(" / ");
     for l in &said {
@@ -166,7 +167,10 @@ mod tests {
     fn every_command_is_sent_and_its_reply_read() {
         let mut port = fake(&["Ignored: Sensor is already stopped\r\n", "Done\r\n", "Done\r\n", "Done\r\n"]);
         let replies = send_config(&mut port, CFG, Duration::from_millis(200)).unwrap();
-        assert_eq!(port.written, "sensorStop\nflushCfg\nprofileCfg 0 60 7 3 24 0 0 166 1 256 12500 0 0 158\nsensorStart\n");
+        assert_eq!(
+            port.written,
+            "sensorStop\nflushCfg\nprofileCfg 0 60 7 3 24 0 0 166 1 256 12500 0 0 158\nsensorStart\n"
+        );
         let lines: Vec<usize> = replies.iter().map(|r| r.line).collect();
         assert_eq!(lines, [2, 4, 5, 6]);
         assert_eq!(replies[0].outcome, CliOutcome::Ignored);
@@ -185,7 +189,10 @@ mod tests {
         }
         assert!(!port.written.contains("sensorStart"));
         let mut port = fake(&["'sensorStopp' is not recognized as a CLI command\r\n"]);
-        assert!(matches!(send_config(&mut port, "sensorStopp\n", Duration::from_millis(200)), Err(CliError::Refused { line: 1, .. })));
+        assert!(matches!(
+            send_config(&mut port, "sensorStopp\n", Duration::from_millis(200)),
+            Err(CliError::Refused { line: 1, .. })
+        ));
     }
 
     #[test]

@@ -5,6 +5,11 @@
 //! packet's magic word.
 
 /// The sync word that starts every packet (`{0x0102, 0x0304, 0x0506, 0x0708}` as u16 LE).
+/// The data port's baud rate in the out-of-box demo (SDK 3.x). Its CLI port runs at
+/// [`CLI_BAUD`](super::CLI_BAUD). On an AWR1843BOOST or IWR6843ISK the XDS110 shows the two
+/// ports as /dev/ttyACM0 (CLI) and /dev/ttyACM1 (data); on an IWR6843AOPEVM the CP2105 as
+/// /dev/ttyUSB0 and /dev/ttyUSB1.
+pub const DATA_BAUD: u32 = 921_600;
 pub const MAGIC: [u8; 8] = [0x02, 0x01, 0x04, 0x03, 0x06, 0x05, 0x08, 0x07];
 /// Magic word and eight u32 fields.
 pub const HEADER_LEN: usize = 40;

@@ -9,7 +9,6 @@
 //!   when receding).
 //! - [`capture`]: [`TiCaptureReader`], scans from a file of the port's bytes, stamped from the
 //!   frame period.
-//! - [`serial`]: the radar's CLI and data ports opened as serial devices.
 //! - [`cli`]: the radar's configuration (.cfg) sent to the CLI port, every reply checked.
 //!
 //! SDK 2.x packets (Q-format points with Doppler bin indices) are dropped with
@@ -32,12 +31,11 @@ pub mod capture;
 pub mod cli;
 pub mod convert;
 pub mod frame;
-pub mod serial;
 pub mod stream;
 
 pub use capture::{CaptureOptions, CaptureReport, TiCaptureReader};
 pub use cli::{send_config, CliError, CliOutcome, CliReply, CLI_BAUD};
-pub use serial::{open_serial, SerialError, DATA_BAUD};
 pub use convert::ti_to_radar;
+pub use frame::DATA_BAUD;
 pub use frame::{parse_frame, parse_header, Frame, FrameError, FrameHeader, SideInfo, SkippedTlv, TiPoint, MAGIC};
 pub use stream::{Event, ReceivedFrame, StreamConfig, StreamWarning, TiUartStream};

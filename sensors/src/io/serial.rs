@@ -1,13 +1,9 @@
-//! The radar's two USB serial ports (the `serialport` crate, without its libudev port
-//! enumeration): the CLI port that takes the .cfg ([`cli`](super::cli)) and the data port
-//! that streams frames ([`stream`](super::stream)). On an AWR1843BOOST or IWR6843ISK the
-//! XDS110 shows them as /dev/ttyACM0 (CLI) and /dev/ttyACM1 (data); on an IWR6843AOPEVM
-//! the CP2105 as /dev/ttyUSB0 and /dev/ttyUSB1.
+//! Serial ports (the `serialport` crate, without its libudev port enumeration: ports are
+//! named, not listed): the TI radar's CLI and data ports (super::ti_uart) and an autopilot's
+//! MAVLink telemetry port.
 
+pub use serialport::SerialPort;
 use std::time::Duration;
-
-/// The data port's baud rate in the out-of-box demo (SDK 3.x).
-pub const DATA_BAUD: u32 = 921_600;
 /// How long a read waits for bytes before returning `TimedOut` (so a reader can notice a
 /// stop request, and a pulled cable shows as silence, not as a hang).
 pub const READ_TIMEOUT: Duration = Duration::from_millis(50);
@@ -37,6 +33,7 @@ pub fn open_serial(path: &str, baud: u32) -> Result<Box<dyn serialport::SerialPo
 #[cfg(all(test, unix))]
 mod tests {
     use super::*;
+    use crate::io::ti_uart::DATA_BAUD;
     use std::io::{Read, Write};
 
     #[test]
