@@ -81,6 +81,9 @@ fn parse_endpoint(s: &str) -> Result<Endpoint, String> {
     s.parse().map_err(|e: rio_cli::mavlink::EndpointError| e.to_string())
 }
 
+/// Every warning of the session, one per line (the summary shows the first few).
+pub const WARNINGS_FILE: &str = "warnings.txt";
+
 /// Runs `rio live` with `args`.
 pub fn live_command(args: &LiveArgs) -> CliResult<()> {
     let estimator = match &args.config {
@@ -171,6 +174,11 @@ fn write_live_output(args: &LiveArgs, outcome: &SessionOutcome, bridge: Option<&
         return Err(CliError::input("the filter never started: no rest period in the IMU data (see the status above)"));
     };
     write_outputs(&args.out, run, None)?;
+    let warnings = args.out.join(WARNINGS_FILE);
+    let mut listed = run.warnings.join("\n");
+    listed.push('\n');
+    std::fs::write(&warnings, listed)
+        .map_err(|e| CliError::input(format!("{}: cannot write: {e}", warnings.display())))?;
     let plots = rio_cli::report::PlotInputs { run, truth: &[], true_extrinsics: None };
     write_reports(&args.out, &ReportInputs { summary: &text, metrics: None, plots: Some(plots) })?;
     super::print_stdout(&format!("{text}output: {}\n", args.out.display()));
@@ -197,7 +205,7 @@ fn live_summary(args: &LiveArgs, outcome: &SessionOutcome, bridge: Option<&Bridg
             s.push_str(&format!("  warning: {w}\n"));
         }
         if run.warnings.len() > 5 {
-            s.push_str(&format!("  ... and {} more warnings\n", run.warnings.len() - 5));
+            s.push_str(&format!("  ... and {} more warnings ({WARNINGS_FILE})\n", run.warnings.len() - 5));
         }
     }
     if let Some(b) = bridge {

@@ -22,7 +22,7 @@ use std::time::{Duration, Instant};
 
 /// The fusion horizon `rio live` uses when the configuration leaves it at the batch
 /// default of 0: scans arrive tens of ms after their measurement (docs/live.md).
-pub const DEFAULT_SCAN_DELAY_S: f64 = 0.2;
+pub const DEFAULT_SCAN_DELAY_S: f64 = 0.1;
 const SECOND_NS: i64 = 1_000_000_000;
 
 /// What a session is given.

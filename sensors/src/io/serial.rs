@@ -51,7 +51,7 @@ mod tests {
             }
         }
         assert_eq!(got, [2, 1, 4, 3, 6, 5, 8, 7]);
-        let e = open_serial("/dev/no-such-radar", DATA_BAUD).err().expect("no such port");
+        let Err(e) = open_serial("/dev/no-such-radar", DATA_BAUD) else { panic!("opened a port that does not exist") };
         assert!(e.to_string().contains("/dev/no-such-radar"), "{e}");
     }
 }
