@@ -65,6 +65,11 @@ pub struct RadarConfig {
     pub noise_free: bool,
     /// Where the radar sits on the IMU.
     pub mounting: Mounting,
+    /// How far the radar's stamps lag its measurements on the IMU's clock, s: a scan
+    /// measured at `t` is stamped `t − time_offset_s` (a radar on a clock of its own, or a
+    /// latency nobody took off). The estimator's `[time_offset]` estimates it
+    /// (docs/rio-models.md, "Radar time offset"). Default 0; |offset| < 1 s.
+    pub time_offset_s: f64,
 }
 
 /// The radar's pose in the IMU frame: p_I = R_IR p_R + translation.
@@ -113,6 +118,7 @@ impl Default for RadarConfig {
             max_detection_probability: 0.9,
             noise_free: false,
             mounting: Mounting::default(),
+            time_offset_s: 0.0,
         }
     }
 }
@@ -163,6 +169,9 @@ impl RadarConfig {
         non_neg("clutter_doppler_max_m_s", self.clutter_doppler_max_m_s)?;
         unit("drop_probability", self.drop_probability)?;
         unit("max_detection_probability", self.max_detection_probability)?;
+        if !(self.time_offset_s.is_finite() && self.time_offset_s.abs() < 1.0) {
+            return Err(format!("radar: time_offset_s must be within (-1, 1) s, got {}", self.time_offset_s));
+        }
         for (name, x) in [("snr_at_1m_db", self.snr_at_1m_db), ("detection_threshold_db", self.detection_threshold_db)]
         {
             if !x.is_finite() {

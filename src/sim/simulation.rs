@@ -20,6 +20,7 @@ use std::path::Path;
 /// The truth behind one radar scan (aligned with [`Simulation::scans`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScanTruth {
+    /// When the scan was measured (its stamp is this less `radar.time_offset_s`).
     pub t: Time,
     /// True radar velocity in the radar frame: R_IR^T (R_WI^T v_W + w x t_IR), m/s.
     pub radar_velocity: Vector3<f64>,
@@ -146,7 +147,10 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation, SimError> {
             visible: out.visible,
             detected: out.detected,
         });
-        scans.push(out.scan);
+        let mut scan = out.scan;
+        // Measured at t, stamped as the radar's clock has it.
+        scan.t = Time(t.0 - (radar_cfg.time_offset_s * 1e9).round() as i64);
+        scans.push(scan);
     }
     let mut counts: Vec<usize> = scans.iter().map(|s| s.points.len()).collect();
     counts.sort_unstable();
