@@ -153,25 +153,31 @@ def write_at_baud(fd, data, chunk=64):
 
 
 def replay(imu, scans, autopilot, master, clock0, faults=None):
-    """Real time from clock0: IMU at its stamps, each radar frame LATENCY_MS after its scan."""
-    events = [(t, 0, (a, g)) for t, a, g in imu]
-    events += [(t + LATENCY_MS / 1e3, 1, (k, pts)) for k, (t, pts) in enumerate(scans)]
-    events.sort(key=lambda e: (e[0], e[1]))
+    """Real time from clock0, the two devices on threads of their own: the IMU at its stamps,
+    each radar frame LATENCY_MS after its scan."""
     t_start = imu[0][0]
-    for t, kind, payload in events:
+
+    def wait_until(t):
         wait = clock0 + (t - t_start) - time.monotonic()
         if wait > 0:
             time.sleep(wait)
-        autopilot.answer()
-        if kind == 0:
-            autopilot.send_imu(t, *payload)
-        else:
-            k, pts = payload
+
+    def radar():
+        for k, (t, pts) in enumerate(scans):
+            wait_until(t + LATENCY_MS / 1e3)
             packet = ti_packet(1000 + k, pts)
             if faults:
                 packet = faults(k, packet)
             if packet:
                 write_at_baud(master, packet)
+
+    writer = threading.Thread(target=radar)
+    writer.start()
+    for t, accel, gyro in imu:
+        wait_until(t)
+        autopilot.answer()
+        autopilot.send_imu(t, accel, gyro)
+    writer.join()
 
 
 def listen(sock, packets, stop):
@@ -236,6 +242,8 @@ def session(args, work, name, faults=None):
     listener.join()
     os.close(master)
     os.close(slave)
+    with open(os.path.join(work, f"{name}.stderr.txt"), "w") as f:
+        f.write(stderr)  # the status lines
     if proc.returncode != 0:
         sys.exit(f"rio live ({name}) failed ({proc.returncode}):\n{stdout}\n{stderr}")
     return odometry_of(packets), stdout, stderr, autopilot
