@@ -7,7 +7,7 @@
 //! scan --> preprocess --> clone the current pose into the FIFO
 //!      --> Doppler: unwrap aliasing, RANSAC inliers, per-point update (eq. 7)
 //!      --> associate detections with landmarks, then with trails (predicted into
-//!          the current radar frame, Mahalanobis gate, Hungarian assignment)
+//!          the current radar frame, Mahalanobis gate, mutual nearest neighbours)
 //!      --> landmark-distance updates (eqs. 4, 6), trail-distance updates (eqs. 3, 5)
 //!      --> promote long trails to landmarks; retire unseen landmarks
 //!      --> report

@@ -3,10 +3,10 @@
 //! Each prediction (a trail's newest point or a landmark, expressed in the current
 //! radar frame) comes with a covariance; each detection with its own. The cost of a
 //! pair is the squared Mahalanobis distance `Δᵀ (Σ_pred + Σ_det)⁻¹ Δ`; pairs above the
-//! chi-squared gate (3 DOF) are forbidden, and the Hungarian algorithm picks the
-//! assignment of least total cost.
+//! chi-squared gate (3 DOF) are forbidden, and a pair is made only between mutual
+//! nearest neighbours that no rival comes close to (docs/rio-algorithms.md,
+//! "Association").
 
-use super::hungarian;
 use nalgebra::{Matrix3, Vector3};
 
 /// A point with its covariance (radar frame).
@@ -42,100 +42,141 @@ pub struct Association {
 /// Pairs `(prediction index, detection index)`, one-to-one, each within `gate`
 /// (a squared Mahalanobis distance, e.g. the chi-squared 0.99 quantile with 3 DOF).
 ///
-/// A pair is also dropped when it is ambiguous: when another detection is within
-/// `ambiguity_margin` (in squared Mahalanobis units) of the chosen one for the same
-/// prediction, or another prediction for the same detection. A radar misses many
-/// detections from scan to scan; without this test a trail whose scatterer was not
-/// detected is matched to a neighbouring one, and a range-only update cannot tell.
-/// The test can only see neighbours detected in the same scan; the `crowded` flags let
-/// the caller remember them (the estimator retires a crowded landmark).
+/// A pair is made when each is the other's nearest, by a clear margin: the detection is
+/// the prediction's cheapest, every other detection costs at least `ambiguity_margin`
+/// (in squared Mahalanobis units) more, and the same holds for the prediction among the
+/// detection's predictions. A radar misses many detections from scan to scan; without
+/// the margin a trail whose scatterer was not detected is matched to a neighbouring one,
+/// and a range-only update cannot tell. The margin can only see neighbours detected in
+/// the same scan; the `crowded` flags let the caller remember them (the estimator
+/// retires a crowded landmark).
+///
+/// Only pairs within a Euclidean radius of each other are scored (a grid over the
+/// detections), so the work grows with the points and their near neighbours, not with
+/// their product.
 pub fn associate(
     predictions: &[UncertainPoint],
     detections: &[UncertainPoint],
     gate: f64,
     ambiguity_margin: f64,
 ) -> Association {
-    if predictions.is_empty() || detections.is_empty() {
-        return Association { pairs: Vec::new(), costs: Vec::new(), crowded: vec![false; predictions.len()] };
+    let margin = ambiguity_margin.max(0.0);
+    let mut rows = vec![Nearest::default(); predictions.len()];
+    let mut cols = vec![Nearest::default(); detections.len()];
+    let mut crowded = vec![false; predictions.len()];
+    let grid = Grid::new(detections, gate + margin, predictions);
+    for (r, p) in predictions.iter().enumerate() {
+        let mut inside = 0;
+        grid.for_each_near(p, |c| {
+            let cost = mahalanobis2(p, &detections[c]);
+            if cost <= gate + margin {
+                rows[r].offer(cost, c);
+                cols[c].offer(cost, r);
+                inside += usize::from(cost <= gate);
+            }
+        });
+        crowded[r] = inside >= 2;
     }
-    // Exact Euclidean pre-gate: Δᵀ C⁻¹ Δ ≥ |Δ|² / λ_max(C) ≥ |Δ|² / tr(C), so a pair with
-    // |Δ|² > (gate + margin) tr(C) can neither pass the gate nor rival a pair that does.
-    let bound = gate + ambiguity_margin.max(0.0);
-    let costs: Vec<f64> = predictions
-        .iter()
-        .flat_map(|p| {
-            detections.iter().map(move |d| {
-                let trace = p.covariance.trace() + d.covariance.trace();
-                if (p.point - d.point).norm_squared() > bound * trace {
-                    f64::INFINITY
-                } else {
-                    mahalanobis2(p, d)
-                }
-            })
-        })
-        .collect();
-    let cols = detections.len();
-    let rows = predictions.len();
-    let pairs: Vec<(usize, usize)> = assign_by_components(rows, cols, gate, &costs)
-        .into_iter()
-        .filter(|&(r, c)| {
-            let best = costs[r * cols + c];
-            let rival_detection = (0..cols).filter(|&k| k != c).any(|k| costs[r * cols + k] < best + ambiguity_margin);
-            let rival_prediction = (0..rows).filter(|&k| k != r).any(|k| costs[k * cols + c] < best + ambiguity_margin);
-            !(rival_detection || rival_prediction)
-        })
-        .collect();
-    let crowded =
-        (0..rows).map(|r| costs[r * cols..(r + 1) * cols].iter().filter(|&&c| c <= gate).count() >= 2).collect();
-    let pair_costs = pairs.iter().map(|&(r, c)| costs[r * cols + c]).collect();
-    Association { pairs, costs: pair_costs, crowded }
+    let (mut pairs, mut costs) = (Vec::new(), Vec::new());
+    for (r, row) in rows.iter().enumerate() {
+        let Some((cost, c)) = row.best else { continue };
+        let col = &cols[c];
+        let mutual = col.best.is_some_and(|(_, rr)| rr == r);
+        if cost <= gate && mutual && row.second >= cost + margin && col.second >= cost + margin {
+            pairs.push((r, c));
+            costs.push(cost);
+        }
+    }
+    Association { pairs, costs, crowded }
 }
 
-/// The Hungarian assignment, solved separately on each connected component of the
-/// graph of allowed pairs: gated radar associations split into many small clusters,
-/// and the O(n³) solver on each is far cheaper than on the whole matrix. The result is
-/// the same, since no allowed pair links two components.
-fn assign_by_components(rows: usize, cols: usize, gate: f64, costs: &[f64]) -> Vec<(usize, usize)> {
-    let allowed = |r: usize, c: usize| costs[r * cols + c] <= gate;
-    // Union-find over rows 0..rows and columns rows..rows+cols.
-    let mut parent: Vec<usize> = (0..rows + cols).collect();
-    fn find(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
+/// The cheapest candidate seen so far and the second-cheapest cost.
+#[derive(Clone, Copy, Debug)]
+struct Nearest {
+    best: Option<(f64, usize)>,
+    second: f64,
+}
+
+impl Default for Nearest {
+    fn default() -> Self {
+        Nearest { best: None, second: f64::INFINITY }
     }
-    for r in 0..rows {
-        for c in 0..cols {
-            if allowed(r, c) {
-                let (a, b) = (find(&mut parent, r), find(&mut parent, rows + c));
-                parent[a] = b;
+}
+
+impl Nearest {
+    /// Candidates come in increasing index order, so ties keep the lowest index.
+    fn offer(&mut self, cost: f64, index: usize) {
+        match self.best {
+            Some((best, _)) if cost >= best => self.second = self.second.min(cost),
+            Some((best, _)) => {
+                self.second = best;
+                self.best = Some((cost, index));
+            }
+            None => self.best = Some((cost, index)),
+        }
+    }
+}
+
+/// Detections hashed into cubic cells of side `h`, the largest Euclidean distance at
+/// which any pair can still be within `bound`: `Δᵀ C⁻¹ Δ ≥ |Δ|² / λ_max(C) ≥ |Δ|² / tr C`,
+/// so a pair with `|Δ|² > bound · tr C` can neither pass the gate nor rival a pair that
+/// does, and `tr C ≤` the largest prediction trace plus the largest detection trace.
+struct Grid {
+    h: f64,
+    bound: f64,
+    cells: std::collections::HashMap<[i64; 3], Vec<usize>>,
+    detections: Vec<(Vector3<f64>, f64)>,
+}
+
+impl Grid {
+    fn new(detections: &[UncertainPoint], bound: f64, predictions: &[UncertainPoint]) -> Self {
+        let max_trace = |points: &[UncertainPoint]| points.iter().map(|p| p.covariance.trace()).fold(0.0, f64::max);
+        let h = (bound * (max_trace(detections) + max_trace(predictions))).sqrt();
+        let mut grid = Grid {
+            h,
+            bound,
+            cells: Default::default(),
+            detections: detections.iter().map(|d| (d.point, d.covariance.trace())).collect(),
+        };
+        if !(h.is_finite() && h > 0.0) {
+            return grid; // no cells: every pair is scored (for_each_near)
+        }
+        for (i, d) in detections.iter().enumerate() {
+            grid.cells.entry(grid.cell(&d.point)).or_default().push(i);
+        }
+        grid
+    }
+
+    fn cell(&self, p: &Vector3<f64>) -> [i64; 3] {
+        [(p.x / self.h).floor() as i64, (p.y / self.h).floor() as i64, (p.z / self.h).floor() as i64]
+    }
+
+    /// Calls `f` with every detection that may be within the bound of `p`, in increasing
+    /// index order.
+    fn for_each_near(&self, p: &UncertainPoint, f: impl FnMut(usize)) {
+        let trace = p.covariance.trace();
+        let near = |i: usize| {
+            let (d, t) = self.detections[i];
+            (p.point - d).norm_squared() <= self.bound * (trace + t)
+        };
+        if self.cells.is_empty() {
+            (0..self.detections.len()).filter(|&i| near(i)).for_each(f);
+            return;
+        }
+        let [x, y, z] = self.cell(&p.point);
+        let mut found: Vec<usize> = Vec::new();
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(list) = self.cells.get(&[x + dx, y + dy, z + dz]) {
+                        found.extend(list.iter().copied().filter(|&i| near(i)));
+                    }
+                }
             }
         }
+        found.sort_unstable();
+        found.into_iter().for_each(f);
     }
-    let mut components: std::collections::BTreeMap<usize, (Vec<usize>, Vec<usize>)> = Default::default();
-    for r in 0..rows {
-        if (0..cols).any(|c| allowed(r, c)) {
-            let root = find(&mut parent, r);
-            components.entry(root).or_default().0.push(r);
-        }
-    }
-    for c in 0..cols {
-        let root = find(&mut parent, rows + c);
-        if let Some(comp) = components.get_mut(&root) {
-            comp.1.push(c);
-        }
-    }
-    let mut pairs = Vec::new();
-    for (comp_rows, comp_cols) in components.values() {
-        let sub = hungarian::assign_with(comp_rows.len(), comp_cols.len(), gate, |i, j| {
-            costs[comp_rows[i] * cols + comp_cols[j]]
-        });
-        pairs.extend(sub.pairs.into_iter().map(|(i, j)| (comp_rows[i], comp_cols[j])));
-    }
-    pairs.sort_unstable();
-    pairs
 }
 
 #[cfg(test)]
@@ -155,24 +196,47 @@ mod tests {
         assert_eq!(found.crowded, vec![false; 3]);
     }
 
-    /// Solving per component gives the same pairs as one Hungarian on the whole matrix.
+    /// The grid finds exactly the pairs of the definition, scored on every pair.
     #[test]
-    fn components_agree_with_the_whole_assignment() {
+    fn the_grid_agrees_with_scoring_every_pair() {
         let mut state = 7u64;
         let mut next = || {
             state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (state >> 33) as f64 / (1u64 << 31) as f64
         };
-        for _ in 0..200 {
-            let (rows, cols) = (1 + (next() * 12.0) as usize, 1 + (next() * 12.0) as usize);
-            let costs: Vec<f64> =
-                (0..rows * cols).map(|_| if next() < 0.25 { next() * 10.0 } else { f64::INFINITY }).collect();
-            let whole = hungarian::assign_with(rows, cols, 8.0, |r, c| costs[r * cols + c]);
-            let split = assign_by_components(rows, cols, 8.0, &costs);
-            let total = |p: &[(usize, usize)]| p.iter().map(|&(r, c)| costs[r * cols + c]).sum::<f64>();
-            assert_eq!(split.len(), whole.pairs.len());
-            assert!((total(&split) - whole.total_cost).abs() < 1e-9);
+        for _ in 0..300 {
+            let (rows, cols) = (1 + (next() * 30.0) as usize, 1 + (next() * 30.0) as usize);
+            let mut cloud = |n: usize| -> Vec<UncertainPoint> {
+                (0..n).map(|_| up(next() * 2.0, next() * 2.0, 0.02 + 0.1 * next())).collect()
+            };
+            let (preds, dets) = (cloud(rows), cloud(cols));
+            let (gate, margin) = (11.3, 4.0);
+            let found = associate(&preds, &dets, gate, margin);
+            let cost = |r: usize, c: usize| mahalanobis2(&preds[r], &dets[c]);
+            let mut expected = Vec::new();
+            for r in 0..rows {
+                let best = (0..cols).min_by(|&a, &b| cost(r, a).total_cmp(&cost(r, b))).unwrap();
+                let b = cost(r, best);
+                let clear_row = (0..cols).all(|k| k == best || cost(r, k) >= b + margin);
+                let best_row = (0..rows).min_by(|&a, &bb| cost(a, best).total_cmp(&cost(bb, best))).unwrap();
+                let clear_col = (0..rows).all(|k| k == r || cost(k, best) >= b + margin);
+                if b <= gate && clear_row && clear_col && best_row == r {
+                    expected.push((r, best));
+                }
+            }
+            assert_eq!(found.pairs, expected);
         }
+    }
+
+    /// A pair the other side cannot prefer is kept even where a maximum matching would have
+    /// moved it (the Hungarian assignment matched more rows here and then lost both pairs
+    /// to the margin).
+    #[test]
+    fn a_clear_mutual_pair_is_kept() {
+        let preds = [up(0.0, 0.0, 0.1), up(0.7, 0.0, 0.1)];
+        let dets = [up(0.02, 0.0, 0.1), up(-0.6, 0.0, 0.1)];
+        let found = associate(&preds, &dets, 30.0, 4.0);
+        assert_eq!(found.pairs, vec![(0, 0)]);
     }
 
     #[test]

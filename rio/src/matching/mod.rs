@@ -1,4 +1,3 @@
 //! Data association between radar scans.
 
 pub mod associate;
-pub mod hungarian;
