@@ -2,8 +2,8 @@
 //! a barometer, hand-carried, no ground truth) as a user runs it: `rio run` on the bag
 //! with the calibration.toml beside it, the defaults. Checked without ground truth: the
 //! height against the barometer's (2 s averages), no jump while the sensor rests before
-//! it is picked up and after it is put down, and the radar's Doppler kept while it moves. Skipped where
-//! shared/data is not beside the repository.
+//! it is picked up and after it is put down, and the radar's Doppler and distance updates
+//! kept while it moves. Skipped where shared/data is not beside the repository.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -63,7 +63,10 @@ fn the_real_recording_keeps_its_height_rests_still_and_keeps_its_dopplers() {
     assert!(worst <= 0.5, "{worst} m off the barometer");
     // At rest before it is picked up (the first 11 s) and after it is put down (the last
     // 5 s): no step over 5 cm between scans.
-    let scans = columns(&out.join("scans.csv"), &["t", "ransac_inliers", "doppler_accepted"]);
+    let scans = columns(
+        &out.join("scans.csv"),
+        &["t", "ransac_inliers", "doppler_accepted", "trail_accepted", "landmark_accepted"],
+    );
     let at = |col: &Vec<f64>, x: f64| col[t.partition_point(|ti| *ti < x).min(t.len() - 1)];
     let pos = |x: f64| nalgebra::Vector3::new(at(&s[1], x), at(&s[2], x), at(pz, x));
     let end = scans[0][scans[0].len() - 1];
@@ -80,5 +83,10 @@ fn the_real_recording_keeps_its_height_rests_still_and_keeps_its_dopplers() {
     let share = moving.iter().filter(|&&k| scans[2][k] > 0.0).count() as f64 / moving.len() as f64;
     eprintln!("moving scans with a Doppler update: {:.1} % of {}", share * 100.0, moving.len());
     assert!(moving.len() > 100 && share >= 0.9, "{share} of {} moving scans", moving.len());
+    // And at least half of them a trail or landmark update: this radar reports several
+    // points per object, which the association merges (rio::matching::merge).
+    let distance = moving.iter().filter(|&&k| scans[3][k] + scans[4][k] > 0.0).count() as f64 / moving.len() as f64;
+    eprintln!("moving scans with a trail or landmark update: {:.1} %", distance * 100.0);
+    assert!(distance >= 0.5, "{distance} of {} moving scans with a distance update", moving.len());
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -204,6 +204,11 @@ pub struct TrailConfig {
     /// A match is dropped when a rival candidate is within this many squared
     /// Mahalanobis units of it (docs/rio.md, "Matching"). Default 12.
     pub ambiguity_margin: f64,
+    /// Detections of one scan closer to each other than this, in squared Mahalanobis
+    /// units of their configured noise, are one detection to the landmark and trail
+    /// stages (rio::matching::merge): a radar reporting several points per object
+    /// otherwise makes every match ambiguous. Default 2; 0 turns merging off.
+    pub merge_within: f64,
     /// A trail detected in this many consecutive scans becomes a persistent landmark.
     /// Default 7 (the authors' code).
     pub promote_after: usize,
@@ -211,7 +216,13 @@ pub struct TrailConfig {
 
 impl Default for TrailConfig {
     fn default() -> Self {
-        TrailConfig { gate_probability: 0.99, prediction_sigma: 0.05, ambiguity_margin: 12.0, promote_after: 7 }
+        TrailConfig {
+            gate_probability: 0.99,
+            prediction_sigma: 0.05,
+            ambiguity_margin: 12.0,
+            merge_within: 2.0,
+            promote_after: 7,
+        }
     }
 }
 

@@ -1,3 +1,4 @@
 //! Data association between radar scans.
 
 pub mod associate;
+pub mod merge;

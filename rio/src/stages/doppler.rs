@@ -9,6 +9,7 @@ use crate::doppler::ransac::{estimate_ego_velocity, RansacConfig};
 use crate::doppler::static_points::{clipped_variance, select_static};
 use crate::doppler::unwrap::{unwrap_points, DopplerUnwrapConfig};
 use crate::estimator::{ScanData, ScanStage, StageContext, StageReport, UpdateCounts};
+use crate::matching::merge::merge_close_detections;
 use crate::models::doppler::radar_velocity;
 use crate::models::{direction_covariance, DopplerVelocity, EgoVelocity, EgoVelocityNoise, TimeShift};
 use eskf::Result;
@@ -35,6 +36,9 @@ pub struct DopplerStageConfig {
     pub gate_probability: f64,
     /// `[gating] doppler_reset_after`.
     pub reset_after: usize,
+    /// `[trails] merge_within`: the static points published to the matching stages are
+    /// merged this close (rio::matching::merge).
+    pub merge_within: f64,
 }
 
 impl DopplerStageConfig {
@@ -47,6 +51,7 @@ impl DopplerStageConfig {
             ransac: config.ransac.clone(),
             gate_probability: config.gating.doppler,
             reset_after: config.gating.doppler_reset_after,
+            merge_within: config.trails.merge_within,
         }
     }
 }
@@ -103,7 +108,8 @@ impl ScanStage for DopplerStage {
         report.set("static_points", selected.len() as f64);
         let inliers: Vec<RadarPoint> = selected.iter().map(|&i| scan.points[i]).collect();
         let candidates = scan.points.len();
-        scan.set_static_points(Some(inliers.clone()));
+        let detections = merge_close_detections(&inliers, &self.config.radar.point_noise(), self.config.merge_within)?;
+        scan.set_static_points(Some(detections));
         if scale > MAX_SCATTER_RATIO {
             // No static scene: a chance consensus of clutter. Neither updated nor learnt from.
             report.updates.rejected = inliers.len();
