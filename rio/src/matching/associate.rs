@@ -117,6 +117,9 @@ impl Nearest {
     }
 }
 
+/// Up to this many (prediction, detection) pairs, every pair is scored without a grid.
+const DENSE_PAIRS: usize = 4096;
+
 /// Detections hashed into cubic cells of side `h`, the largest Euclidean distance at
 /// which any pair can still be within `bound`: `Δᵀ C⁻¹ Δ ≥ |Δ|² / λ_max(C) ≥ |Δ|² / tr C`,
 /// so a pair with `|Δ|² > bound · tr C` can neither pass the gate nor rival a pair that
@@ -138,8 +141,10 @@ impl Grid {
             cells: Default::default(),
             detections: detections.iter().map(|d| (d.point, d.covariance.trace())).collect(),
         };
-        if !(h.is_finite() && h > 0.0) {
-            return grid; // no cells: every pair is scored (for_each_near)
+        // No cells: every pair is scored (for_each_near). Cheaper than hashing for the few
+        // dozen points per scan of a single-chip radar.
+        if !(h.is_finite() && h > 0.0) || detections.len() * predictions.len() <= DENSE_PAIRS {
+            return grid;
         }
         for (i, d) in detections.iter().enumerate() {
             grid.cells.entry(grid.cell(&d.point)).or_default().push(i);
@@ -205,9 +210,10 @@ mod tests {
             (state >> 33) as f64 / (1u64 << 31) as f64
         };
         for _ in 0..300 {
-            let (rows, cols) = (1 + (next() * 30.0) as usize, 1 + (next() * 30.0) as usize);
+            // Up to 120 x 120: both the dense path and the grid (beyond DENSE_PAIRS).
+            let (rows, cols) = (1 + (next() * 120.0) as usize, 1 + (next() * 120.0) as usize);
             let mut cloud = |n: usize| -> Vec<UncertainPoint> {
-                (0..n).map(|_| up(next() * 2.0, next() * 2.0, 0.02 + 0.1 * next())).collect()
+                (0..n).map(|_| up(next() * 4.0, next() * 4.0, 0.02 + 0.1 * next())).collect()
             };
             let (preds, dets) = (cloud(rows), cloud(cols));
             let (gate, margin) = (11.3, 4.0);

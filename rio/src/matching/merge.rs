@@ -20,6 +20,9 @@ use nalgebra::{Matrix3, Vector3};
 use sensors::RadarPoint;
 use std::collections::HashMap;
 
+/// Up to this many points, every leader is tried without a grid.
+const DENSE_POINTS: usize = 64;
+
 /// `points` with the clusters closer than `within` (squared Mahalanobis units, with both
 /// points' covariances under `noise`) merged; `within ≤ 0` returns them unchanged. The
 /// output keeps the leaders' order (strongest first, then by index).
@@ -30,45 +33,71 @@ pub fn merge_close_detections(points: &[RadarPoint], noise: &PointNoise, within:
     let covariances: Vec<Matrix3<f64>> = points.iter().map(|p| noise.covariance(&p.position)).collect::<Result<_>>()?;
     let mut order: Vec<usize> = (0..points.len()).collect();
     order.sort_by(|&a, &b| intensity(&points[b]).total_cmp(&intensity(&points[a])).then(a.cmp(&b)));
-    // Leaders hashed into cells no pair within `within` can straddle by more than one.
-    let max_trace = covariances.iter().map(Matrix3::trace).fold(0.0, f64::max);
-    let h = (within * 2.0 * max_trace).sqrt();
-    if !(h.is_finite() && h > 0.0) {
-        return Ok(points.to_vec());
-    }
-    let cell = |p: &Vector3<f64>| [(p.x / h).floor() as i64, (p.y / h).floor() as i64, (p.z / h).floor() as i64];
-    let mut cells: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+    let close = |i: usize, leader: usize| {
+        let d = points[i].position - points[leader].position;
+        let c = covariances[i] + covariances[leader];
+        // dᵀ C⁻¹ d ≥ |d|² / tr C: most pairs are settled without a factorisation.
+        d.norm_squared() < within * c.trace() && c.cholesky().is_some_and(|c| d.dot(&c.solve(&d)) < within)
+    };
     let mut clusters: Vec<Vec<usize>> = Vec::new();
+    let mut leaders = Leaders::new(points.len(), within, &covariances);
     for &i in &order {
-        let [x, y, z] = cell(&points[i].position);
-        let close = |leader: usize| {
-            let d = points[i].position - points[leader].position;
-            (covariances[i] + covariances[leader]).cholesky().is_some_and(|c| d.dot(&c.solve(&d)) < within)
-        };
-        let mut joined = None;
-        'search: for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    for &k in cells.get(&[x + dx, y + dy, z + dz]).into_iter().flatten() {
-                        if close(clusters[k][0]) && joined.is_none_or(|j| k < j) {
-                            joined = Some(k);
-                            if k == 0 {
-                                break 'search;
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        match joined {
+        match leaders.first_close(&points[i].position, |leader| close(i, clusters[leader][0])) {
             Some(k) => clusters[k].push(i),
             None => {
-                cells.entry([x, y, z]).or_default().push(clusters.len());
+                leaders.add(&points[i].position, clusters.len());
                 clusters.push(vec![i]);
             }
         }
     }
     Ok(clusters.iter().map(|members| mean_point(points, members)).collect())
+}
+
+/// The clusters' leaders, searched in creation order: all of them for a few dozen points,
+/// else through cubic cells that no pair within `within` can straddle by more than one
+/// (side `√(within · 2 max tr Σ)`, as in matching::associate).
+enum Leaders {
+    All(usize),
+    Grid { h: f64, cells: HashMap<[i64; 3], Vec<usize>> },
+}
+
+impl Leaders {
+    fn new(points: usize, within: f64, covariances: &[Matrix3<f64>]) -> Self {
+        let max_trace = covariances.iter().map(Matrix3::trace).fold(0.0, f64::max);
+        let h = (within * 2.0 * max_trace).sqrt();
+        match points > DENSE_POINTS && h.is_finite() && h > 0.0 {
+            true => Leaders::Grid { h, cells: HashMap::new() },
+            false => Leaders::All(0),
+        }
+    }
+
+    fn cell(h: f64, p: &Vector3<f64>) -> [i64; 3] {
+        [(p.x / h).floor() as i64, (p.y / h).floor() as i64, (p.z / h).floor() as i64]
+    }
+
+    fn add(&mut self, p: &Vector3<f64>, cluster: usize) {
+        match self {
+            Leaders::All(n) => *n += 1,
+            Leaders::Grid { h, cells } => cells.entry(Self::cell(*h, p)).or_default().push(cluster),
+        }
+    }
+
+    /// The first cluster (lowest index) whose leader is `close`.
+    fn first_close(&self, p: &Vector3<f64>, close: impl Fn(usize) -> bool) -> Option<usize> {
+        match self {
+            Leaders::All(n) => (0..*n).find(|&k| close(k)),
+            Leaders::Grid { h, cells } => {
+                let [x, y, z] = Self::cell(*h, p);
+                let mut near = (-1..=1)
+                    .flat_map(|dx| (-1..=1).flat_map(move |dy| (-1..=1).map(move |dz| [x + dx, y + dy, z + dz])))
+                    .filter_map(|c| cells.get(&c))
+                    .flatten()
+                    .copied()
+                    .filter(|&k| close(k));
+                near.next().map(|first| near.fold(first, usize::min))
+            }
+        }
+    }
 }
 
 fn intensity(p: &RadarPoint) -> f64 {
@@ -136,7 +165,8 @@ mod tests {
         };
         let within = 2.0;
         for _ in 0..200 {
-            let n = 2 + (next() * 40.0) as usize;
+            // Up to 150 points: both the dense path and the grid.
+            let n = 2 + (next() * 150.0) as usize;
             let points: Vec<RadarPoint> =
                 (0..n).map(|_| point(1.0 + next(), 0.3 * (next() - 0.5), 0.2 * (next() - 0.5), next())).collect();
             let merged = merge_close_detections(&points, &noise(), within).unwrap();
