@@ -44,7 +44,7 @@ pub enum LiveEvent {
     /// A TIMESYNC answer to our request sent at host time `ts1`.
     TimesyncReply { tc1: i64, ts1: i64, received_ns: i64 },
     /// A radar scan on the host's clock (receive time less the configured latency).
-    Scan { scan: RadarScan, frame_number: u32 },
+    Scan { scan: RadarScan },
     /// Something a person in the field should know (a resynchronised stream, a lost port).
     Warning { input: Input, text: String },
 }

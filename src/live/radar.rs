@@ -111,7 +111,7 @@ fn forward(stream: &mut TiUartStream, input: &RadarInput, tx: &Sender<LiveEvent>
     while let Some(event) = stream.next_event() {
         let sent = match event {
             Event::Frame(f) => match f.scan(input.latency_ns) {
-                Some(scan) => tx.send(LiveEvent::Scan { scan, frame_number: f.frame.header.frame_number }),
+                Some(scan) => tx.send(LiveEvent::Scan { scan }),
                 None => Ok(()),
             },
             Event::Warning(w) => tx.send(LiveEvent::Warning { input: Input::Radar, text: w.to_string() }),

@@ -143,7 +143,7 @@ impl<S: PacketSink> Session<'_, S> {
             LiveEvent::TimesyncReply { tc1, ts1, received_ns } => {
                 self.ap_clock.on_timesync_reply(tc1, ts1, received_ns);
             }
-            LiveEvent::Scan { mut scan, .. } => {
+            LiveEvent::Scan { mut scan } => {
                 let now = self.clock.now_ns();
                 self.scan_times.push(now, 1.0);
                 let (Some(t), Stage::Running(est)) = (self.ap_clock.to_autopilot(scan.t.0), &mut self.stage) else {

@@ -30,7 +30,6 @@ Then, with corrupt bytes and a pulled cable (half a frame, then half a second of
 `rio live` keeps running, warns, and resynchronises. Exits non-zero on a failure.
 """
 
-import argparse
 import math
 import os
 import shutil
@@ -39,7 +38,6 @@ import socket
 import struct
 import subprocess
 import sys
-import tempfile
 import termios
 import threading
 import time
@@ -48,7 +46,8 @@ import tty
 from pymavlink.dialects.v20 import common as mavlink2
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from check_odometry import R_NED_ENU, matvec, quat_to_matrix, read_csv, read_tum, transpose  # noqa: E402
+from check_odometry import (  # noqa: E402
+    R_NED_ENU, listen, matvec, quat_to_matrix, read_csv, read_tum, run_check, transpose)
 
 FLIGHT = 'scenario = "random"\n[random_flight]\nrest_s = 3.0\nhover_s = 1.0\nflight_s = 8.0\n'
 LATENCY_MS = 30.0
@@ -180,15 +179,6 @@ def replay(imu, scans, autopilot, master, clock0, faults=None):
     writer.join()
 
 
-def listen(sock, packets, stop):
-    while not stop.is_set():
-        try:
-            data, _ = sock.recvfrom(65535)
-        except socket.timeout:
-            continue
-        packets.append(data)
-
-
 def odometry_of(packets):
     mav = mavlink2.MAVLink(None)
     out = []
@@ -250,16 +240,7 @@ def session(args, work, name, faults=None):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--rio", default="target/debug/rio")
-    ap.add_argument("--keep", help="write the flight and the runs here and keep them")
-    args = ap.parse_args()
-    if args.keep:
-        os.makedirs(args.keep, exist_ok=True)
-        check(args, args.keep)
-    else:
-        with tempfile.TemporaryDirectory(prefix="rio-live-") as work:
-            check(args, work)
+    run_check(__doc__.split("\n")[0], check, "rio-live-")
 
 
 def check(args, work):

@@ -104,17 +104,22 @@ def listen(sock, packets, stop):
         packets.append(data)
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+def run_check(description, check, prefix):
+    """Parses --rio and --keep and calls check(args, work) in --keep or a temporary folder."""
+    ap = argparse.ArgumentParser(description=description)
     ap.add_argument("--rio", default="target/debug/rio")
-    ap.add_argument("--keep", help="write the flight and the run here and keep them")
+    ap.add_argument("--keep", help="write the flight and the runs here and keep them")
     args = ap.parse_args()
     if args.keep:
         os.makedirs(args.keep, exist_ok=True)
-        check_bridge(args, args.keep)
+        check(args, args.keep)
     else:
-        with tempfile.TemporaryDirectory(prefix="rio-mavlink-") as work:
-            check_bridge(args, work)
+        with tempfile.TemporaryDirectory(prefix=prefix) as work:
+            check(args, work)
+
+
+def main():
+    run_check(__doc__.split("\n")[0], check_bridge, "rio-mavlink-")
 
 
 def check_bridge(args, work):

@@ -7,6 +7,7 @@
 //! nearest neighbours that no rival comes close to (docs/rio-algorithms.md,
 //! "Association").
 
+use super::cells::Cells;
 use nalgebra::{Matrix3, Vector3};
 
 /// A point with its covariance (radar frame).
@@ -125,9 +126,9 @@ const DENSE_PAIRS: usize = 4096;
 /// so a pair with `|Δ|² > bound · tr C` can neither pass the gate nor rival a pair that
 /// does, and `tr C ≤` the largest prediction trace plus the largest detection trace.
 struct Grid {
-    h: f64,
     bound: f64,
-    cells: std::collections::HashMap<[i64; 3], Vec<usize>>,
+    /// None: every pair is scored.
+    cells: Option<Cells>,
     detections: Vec<(Vector3<f64>, f64)>,
 }
 
@@ -135,25 +136,16 @@ impl Grid {
     fn new(detections: &[UncertainPoint], bound: f64, predictions: &[UncertainPoint]) -> Self {
         let max_trace = |points: &[UncertainPoint]| points.iter().map(|p| p.covariance.trace()).fold(0.0, f64::max);
         let h = (bound * (max_trace(detections) + max_trace(predictions))).sqrt();
-        let mut grid = Grid {
-            h,
-            bound,
-            cells: Default::default(),
-            detections: detections.iter().map(|d| (d.point, d.covariance.trace())).collect(),
-        };
-        // No cells: every pair is scored (for_each_near). Cheaper than hashing for the few
-        // dozen points per scan of a single-chip radar.
-        if !(h.is_finite() && h > 0.0) || detections.len() * predictions.len() <= DENSE_PAIRS {
-            return grid;
-        }
-        for (i, d) in detections.iter().enumerate() {
-            grid.cells.entry(grid.cell(&d.point)).or_default().push(i);
-        }
-        grid
-    }
-
-    fn cell(&self, p: &Vector3<f64>) -> [i64; 3] {
-        [(p.x / self.h).floor() as i64, (p.y / self.h).floor() as i64, (p.z / self.h).floor() as i64]
+        let detections_traced = detections.iter().map(|d| (d.point, d.covariance.trace())).collect();
+        // No cells: every pair is scored. Cheaper than hashing for the few dozen points per
+        // scan of a single-chip radar.
+        let dense = !(h.is_finite() && h > 0.0) || detections.len() * predictions.len() <= DENSE_PAIRS;
+        let cells = (!dense).then(|| {
+            let mut cells = Cells::new(h);
+            detections.iter().enumerate().for_each(|(i, d)| cells.insert(&d.point, i));
+            cells
+        });
+        Grid { bound, cells, detections: detections_traced }
     }
 
     /// Calls `f` with every detection that may be within the bound of `p`, in increasing
@@ -164,21 +156,11 @@ impl Grid {
             let (d, t) = self.detections[i];
             (p.point - d).norm_squared() <= self.bound * (trace + t)
         };
-        if self.cells.is_empty() {
+        let Some(cells) = &self.cells else {
             (0..self.detections.len()).filter(|&i| near(i)).for_each(f);
             return;
-        }
-        let [x, y, z] = self.cell(&p.point);
-        let mut found: Vec<usize> = Vec::new();
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if let Some(list) = self.cells.get(&[x + dx, y + dy, z + dz]) {
-                        found.extend(list.iter().copied().filter(|&i| near(i)));
-                    }
-                }
-            }
-        }
+        };
+        let mut found: Vec<usize> = cells.near(&p.point).filter(|&i| near(i)).collect();
         found.sort_unstable();
         found.into_iter().for_each(f);
     }

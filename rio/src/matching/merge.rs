@@ -14,11 +14,11 @@
 //! single linkage would. A merged detection is its members' mean position and Doppler,
 //! with their highest intensity.
 
+use super::cells::Cells;
 use crate::models::PointNoise;
 use eskf::Result;
 use nalgebra::{Matrix3, Vector3};
 use sensors::RadarPoint;
-use std::collections::HashMap;
 
 /// Up to this many points, every leader is tried without a grid.
 const DENSE_POINTS: usize = 64;
@@ -58,7 +58,7 @@ pub fn merge_close_detections(points: &[RadarPoint], noise: &PointNoise, within:
 /// (side `√(within · 2 max tr Σ)`, as in matching::associate).
 enum Leaders {
     All(usize),
-    Grid { h: f64, cells: HashMap<[i64; 3], Vec<usize>> },
+    Grid(Cells),
 }
 
 impl Leaders {
@@ -66,19 +66,15 @@ impl Leaders {
         let max_trace = covariances.iter().map(Matrix3::trace).fold(0.0, f64::max);
         let h = (within * 2.0 * max_trace).sqrt();
         match points > DENSE_POINTS && h.is_finite() && h > 0.0 {
-            true => Leaders::Grid { h, cells: HashMap::new() },
+            true => Leaders::Grid(Cells::new(h)),
             false => Leaders::All(0),
         }
-    }
-
-    fn cell(h: f64, p: &Vector3<f64>) -> [i64; 3] {
-        [(p.x / h).floor() as i64, (p.y / h).floor() as i64, (p.z / h).floor() as i64]
     }
 
     fn add(&mut self, p: &Vector3<f64>, cluster: usize) {
         match self {
             Leaders::All(n) => *n += 1,
-            Leaders::Grid { h, cells } => cells.entry(Self::cell(*h, p)).or_default().push(cluster),
+            Leaders::Grid(cells) => cells.insert(p, cluster),
         }
     }
 
@@ -86,16 +82,7 @@ impl Leaders {
     fn first_close(&self, p: &Vector3<f64>, close: impl Fn(usize) -> bool) -> Option<usize> {
         match self {
             Leaders::All(n) => (0..*n).find(|&k| close(k)),
-            Leaders::Grid { h, cells } => {
-                let [x, y, z] = Self::cell(*h, p);
-                let mut near = (-1..=1)
-                    .flat_map(|dx| (-1..=1).flat_map(move |dy| (-1..=1).map(move |dz| [x + dx, y + dy, z + dz])))
-                    .filter_map(|c| cells.get(&c))
-                    .flatten()
-                    .copied()
-                    .filter(|&k| close(k));
-                near.next().map(|first| near.fold(first, usize::min))
-            }
+            Leaders::Grid(cells) => cells.near(p).filter(|&k| close(k)).min(),
         }
     }
 }

@@ -1,4 +1,5 @@
 //! Data association between radar scans.
 
 pub mod associate;
+pub mod cells;
 pub mod merge;
