@@ -3,7 +3,7 @@
 //!
 //! The columns follow the stages: the scan's own (`t`, `points_in`, `points_kept`), then
 //! per stage in the order they ran `{stage}_accepted`, `{stage}_rejected`, `{stage}_ms`
-//! and the stage's named figures, then `time_offset_ms`, `processing_ms` and each
+//! and the stage's named figures, then `time_offset_ms`, `time_offset_sigma_ms`, `processing_ms` and each
 //! stage's note (`{stage}_note`, quoted text) last.
 
 use super::error::{CliError, CliResult};
@@ -47,7 +47,7 @@ impl Layout {
             cols.extend([format!("{name}_accepted"), format!("{name}_rejected"), format!("{name}_ms")]);
             cols.extend(keys.iter().map(|k| k.to_string()));
         }
-        cols.extend(["time_offset_ms".to_string(), "processing_ms".into()]);
+        cols.extend(["time_offset_ms".to_string(), "time_offset_sigma_ms".into(), "processing_ms".into()]);
         cols.extend(self.stages.iter().map(|(name, _)| format!("{name}_note")));
         cols.join(",")
     }
@@ -61,7 +61,11 @@ impl Layout {
             cells.push(stage.map_or(String::new(), |st| format!("{:.4}", st.seconds * 1e3)));
             cells.extend(keys.iter().map(|k| stage.and_then(|st| st.value(k)).map_or(String::new(), format_value)));
         }
-        cells.extend([format!("{:.2}", s.time_offset_s * 1e3), format!("{:.4}", s.processing_s * 1e3)]);
+        cells.extend([
+            format!("{:.2}", s.time_offset_s * 1e3),
+            format!("{:.2}", s.time_offset_sigma_s * 1e3),
+            format!("{:.4}", s.processing_s * 1e3),
+        ]);
         cells.extend(self.stages.iter().map(|(name, _)| quoted_note(s.stage(name))));
         cells.join(",")
     }

@@ -195,6 +195,14 @@ impl RioEstimator {
         }
     }
 
+    /// The filter's standard deviation of the radar time offset, s (0 when not estimated).
+    pub fn radar_time_offset_sigma(&self) -> Result<f64> {
+        match self.blocks.time_offset {
+            Some(id) => Ok(self.filter.sigmas(id)?[0]),
+            None => Ok(0.0),
+        }
+    }
+
     /// The IMU time at which `scan` was measured (its stamp plus the time offset).
     pub fn measurement_time(&self, scan: &RadarScan) -> Time {
         scan.t.plus_seconds(self.radar_time_offset())

@@ -24,6 +24,8 @@ pub struct ScanReport {
     /// The radar time offset after this scan, s (`[time_offset]`; the scan's `t` is its
     /// stamp plus the offset it was processed with).
     pub time_offset_s: f64,
+    /// Its standard deviation in the filter, s (0 when not estimated).
+    pub time_offset_sigma_s: f64,
     pub stages: Vec<StageReport>,
     /// Wall time of preprocessing and cloning, s.
     pub preprocess_s: f64,

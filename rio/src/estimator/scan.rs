@@ -33,6 +33,7 @@ impl RioEstimator {
         self.finish_stages(&mut data, &mut report.stages)?;
         report.clones = self.clones.len();
         report.time_offset_s = self.radar_time_offset();
+        report.time_offset_sigma_s = self.radar_time_offset_sigma()?;
         for stage in &mut report.stages {
             report.warnings.append(&mut stage.warnings);
         }
