@@ -1,11 +1,10 @@
 //! The radar time offset as a filter block (docs/rio-models.md, "Radar time offset"),
 //! against simulated radar stamps that lag their measurements (`[radar] time_offset_s`).
 //!
-//! - Exact data (noise-free sensors) on a random flight: the Doppler model's `δt` Jacobian
-//!   recovers a 30 ms offset to within 2 ms, and a zero offset to within 0.5 ms. The
-//!   calibration is fixed at the truth and only the Doppler stage runs: the distance models
-//!   carry no `δt` Jacobian, and on a turning flight the extrinsic yaw is confounded with
-//!   `δt` (both move the radar velocity along the acceleration).
+//! - Exact data (noise-free sensors) on a random flight, every stage on and the
+//!   calibration estimated: a 30 ms offset is recovered to within 2 ms and a zero offset
+//!   to within 0.5 ms. The Doppler model carries `δt` through its own Jacobian, the
+//!   distance models through the scan's clone, taken at `t + δt`.
 //! - Noisy data on the defaults: estimating the offset costs nothing when there is none,
 //!   and does not make a 30 ms offset worse than leaving it alone.
 
@@ -45,8 +44,6 @@ fn exact_data_give_the_offset_to_2_ms() {
     for (offset, tolerance) in [(OFFSET_S, 0.002), (0.0, 0.0005)] {
         let (sim, mut config) = flight(1, offset, true, Scenario::Random);
         config.time_offset.estimate = true;
-        config.calibration.estimate = false;
-        config = config.ablation(rio::Ablation::DopplerOnly);
         let estimated = estimated_offset(&run_from_rest(&sim, &config));
         println!("noise-free random flight, true offset {:.1} ms: estimated {:.2} ms", offset * 1e3, estimated * 1e3);
         assert!((estimated - offset).abs() < tolerance, "estimated {estimated} s for {offset} s");

@@ -11,6 +11,7 @@ use crate::filter::Filter;
 use crate::manifold::Manifold;
 use crate::state::{AnyBlockId, BlockId};
 use crate::time::Time;
+use nalgebra::DVector;
 use std::collections::VecDeque;
 
 /// One clone: the copies of the FIFO's sources, in the sources' order.
@@ -74,6 +75,30 @@ impl CloneFifo {
 
     /// Clones the sources now. If the FIFO is full, the oldest clone is marginalised first.
     pub fn push(&mut self, filter: &mut Filter, stamp: Time) -> Result<&CloneEntry> {
+        self.push_with(filter, stamp, |filter, sources, names| filter.clone_blocks(sources, names))
+    }
+
+    /// Clones the sources at a time the estimated `offset` moves, `rates[k]` the rate of
+    /// change of source `k` ([`Filter::clone_blocks_at_offset`]). If the FIFO is full, the
+    /// oldest clone is marginalised first.
+    pub fn push_at_offset(
+        &mut self,
+        filter: &mut Filter,
+        stamp: Time,
+        offset: BlockId<f64>,
+        rates: &[DVector<f64>],
+    ) -> Result<&CloneEntry> {
+        self.push_with(filter, stamp, |filter, sources, names| {
+            filter.clone_blocks_at_offset(sources, names, offset, rates)
+        })
+    }
+
+    fn push_with(
+        &mut self,
+        filter: &mut Filter,
+        stamp: Time,
+        clone: impl FnOnce(&mut Filter, &[AnyBlockId], &[String]) -> Result<Vec<AnyBlockId>>,
+    ) -> Result<&CloneEntry> {
         if self.clones.len() >= self.capacity {
             self.pop_oldest(filter)?;
         }
@@ -83,7 +108,7 @@ impl CloneFifo {
             .iter()
             .map(|s| Ok(format!("{}[{seq}].{}", self.name, filter.state().name(*s)?)))
             .collect::<Result<_>>()?;
-        let blocks = filter.clone_blocks(&self.sources, &names)?;
+        let blocks = clone(filter, &self.sources, &names)?;
         self.next_seq += 1;
         self.clones.push_back(CloneEntry { stamp, seq, blocks });
         Ok(self.clones.back().expect("just pushed"))

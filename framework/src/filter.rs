@@ -8,7 +8,7 @@ use crate::model::{Linearization, MeasurementModel, Noise, ProcessModel, Transit
 use crate::state::{AnyBlockId, BlockId, BlockKind, ErasedBlock, State};
 use crate::unobservable::UnobservableDirections;
 use faer::Mat;
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 /// Filter-wide numerical choices.
@@ -213,6 +213,76 @@ impl Filter {
     /// Appends copies of `sources` (stochastic cloning): each copy has the source's value
     /// and exactly its rows and columns of P. Fixed-parameter sources give fixed copies.
     pub fn clone_blocks(&mut self, sources: &[AnyBlockId], names: &[String]) -> Result<Vec<AnyBlockId>> {
+        let index = self.clone_index(sources, names)?;
+        self.cov.duplicate(&index)?;
+        if let Some(u) = &mut self.unobservable {
+            u.duplicate(&index);
+        }
+        self.insert_clones(sources, names)
+    }
+
+    /// Appends clones of `sources` taken at a time that the estimated scalar block `offset`
+    /// moves (a sensor whose clock is offset by `τ`: the clone is the sources at `t + τ`).
+    /// To first order the clone's error is `δc_k = δs_k + ṡ_k δτ`, with `rates[k] = ṡ_k`
+    /// the rate of change of source `k` in its tangent space (for a pose: the world
+    /// velocity, and the body angular rate under right perturbations):
+    ///
+    /// `P_cc = J P Jᵀ`, `P_c· = J P_·`, `J = [I | ṡ]` over the sources and `τ`.
+    ///
+    /// A measurement that uses the clone then carries its sensitivity to `τ` through the
+    /// covariance, with no Jacobian of its own. An `offset` that is not estimated gives
+    /// exact copies ([`Filter::clone_blocks`]); fixed-parameter sources give fixed copies.
+    pub fn clone_blocks_at_offset(
+        &mut self,
+        sources: &[AnyBlockId],
+        names: &[String],
+        offset: BlockId<f64>,
+        rates: &[DVector<f64>],
+    ) -> Result<Vec<AnyBlockId>> {
+        let Some(tau) = self.state.range(offset)? else { return self.clone_blocks(sources, names) };
+        let index = self.clone_index(sources, names)?;
+        if rates.len() != sources.len() {
+            return Err(FilterError::dim("clone rates", sources.len(), rates.len()));
+        }
+        let mut rows = Vec::new();
+        for (s, rate) in sources.iter().zip(rates) {
+            if self.state.range(*s)?.is_none() {
+                continue;
+            }
+            let dof = self.state.dof(*s)?;
+            if rate.len() != dof {
+                return Err(FilterError::dim(
+                    format!("rate of clone source '{}'", self.state.name(*s)?),
+                    dof,
+                    rate.len(),
+                ));
+            }
+            if !rate.iter().all(|r| r.is_finite()) {
+                return Err(FilterError::NonFinite(format!("rate of clone source '{}'", self.state.name(*s)?)));
+            }
+            rows.extend(rate.iter().copied());
+        }
+        let d = index.len();
+        let j = Mat::<f64>::from_fn(d, d + 1, |r, c| {
+            if c == d {
+                rows[r]
+            } else if c == r {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        let mut full = index;
+        full.push(tau.start);
+        self.cov.augment(&full, j.as_ref(), None)?;
+        if let Some(u) = &mut self.unobservable {
+            u.augment(&full, j.as_ref());
+        }
+        self.insert_clones(sources, names)
+    }
+
+    /// The error-state indices of clone `sources` (estimated ones), checked.
+    fn clone_index(&self, sources: &[AnyBlockId], names: &[String]) -> Result<Vec<usize>> {
         if names.len() != sources.len() {
             return Err(FilterError::dim("clone names", sources.len(), names.len()));
         }
@@ -225,10 +295,11 @@ impl Filter {
                 index.extend(r);
             }
         }
-        self.cov.duplicate(&index)?;
-        if let Some(u) = &mut self.unobservable {
-            u.duplicate(&index);
-        }
+        Ok(index)
+    }
+
+    /// Registers the clones of `sources` (their covariance already appended).
+    fn insert_clones(&mut self, sources: &[AnyBlockId], names: &[String]) -> Result<Vec<AnyBlockId>> {
         sources
             .iter()
             .zip(names)

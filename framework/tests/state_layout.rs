@@ -102,3 +102,40 @@ fn bad_priors_and_values_are_errors() {
     assert!(f.add_block_with_covariance("bad", nalgebra::Vector2::zeros(), &not_psd).is_err());
     assert_eq!(f.state().dim(), 0);
 }
+
+#[test]
+fn clones_at_an_estimated_offset_carry_its_covariance() {
+    let mut f = Filter::new();
+    let p = f.add_block("position", Vector3::zeros(), &[1.0, 2.0, 3.0]).unwrap();
+    let q = f.add_block("orientation", UnitQuaternion::identity(), &[0.1; 3]).unwrap();
+    let tau = f.add_block("offset", 0.0f64, &[0.05]).unwrap();
+    let (v, w) = (Vector3::new(0.5, -1.0, 0.25), Vector3::new(0.0, 0.2, -0.4));
+    let rates =
+        [nalgebra::DVector::from_column_slice(v.as_slice()), nalgebra::DVector::from_column_slice(w.as_slice())];
+    let mut fifo = CloneFifo::new("pose", &[p.any(), q.any()], 3);
+    let entry = fifo.push_at_offset(&mut f, Time::from_nanos(0), tau, &rates).unwrap().clone();
+
+    // J = [I | ṡ] over (position, orientation, offset): P_cc = J P Jᵀ, P_c,τ = ṡ P_ττ.
+    let all = [p.any(), q.any(), tau.any()];
+    let prior = f.covariance_of(&all).unwrap();
+    let mut j = DMatrix::<f64>::zeros(6, 7);
+    j.view_mut((0, 0), (6, 6)).fill_with_identity();
+    j.view_mut((0, 6), (3, 1)).copy_from(&v);
+    j.view_mut((3, 6), (3, 1)).copy_from(&w);
+    let expected = &j * &prior * j.transpose();
+    let clone = f.covariance_of(&entry.blocks).unwrap();
+    assert!((&clone - &expected).abs().max() < 1e-15, "clone covariance {clone} != {expected}");
+    let cross = f.covariance_of(&[entry.blocks[0], tau.any()]).unwrap();
+    assert!((cross[(0, 3)] - v.x * 0.05f64.powi(2)).abs() < 1e-15);
+
+    // An offset that is not estimated gives an exact copy.
+    f.stop_estimating(tau).unwrap();
+    let entry = fifo.push_at_offset(&mut f, Time::from_nanos(1), tau, &rates).unwrap().clone();
+    let copy = f.covariance_of(&[entry.blocks[0], entry.blocks[1]]).unwrap();
+    assert_eq!(copy, f.covariance_of(&[p.any(), q.any()]).unwrap());
+    // A rate of the wrong size is an error naming its source.
+    f.start_estimating(tau, &DMatrix::identity(1, 1)).unwrap();
+    let short = [rates[0].rows(0, 2).into_owned(), rates[1].clone()];
+    let err = fifo.push_at_offset(&mut f, Time::from_nanos(2), tau, &short).unwrap_err();
+    assert!(err.to_string().contains("position"), "{err}");
+}

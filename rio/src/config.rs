@@ -297,11 +297,11 @@ impl Default for CalibrationConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TimeOffsetConfig {
-    /// Estimate `δt` online (a filter block, observed through the Doppler update while
-    /// the radar accelerates). Default false: on simulated flights with exact stamps the
-    /// estimate settles 1–30 ms off zero, trading off against the extrinsics and an
-    /// error of the Doppler chain that correlates with acceleration (docs/rio-models.md,
-    /// "Radar time offset"), so it is not yet a default.
+    /// Estimate `δt` online (a filter block, observed through the Doppler update and the
+    /// scan's clone while the radar accelerates). Default false: on the third-party
+    /// simulated flights, whose stamps are exact, it settles 19–29 ms off zero, and its
+    /// precision is bounded by the IMU noise assumed (docs/rio-models.md, "Radar time
+    /// offset").
     pub estimate: bool,
     /// `δt` to start from (and keep, when not estimated), s. Default 0.
     pub initial_s: f64,

@@ -23,7 +23,7 @@ impl RioEstimator {
         if filtered.counts.non_finite > 0 {
             report.warnings.push(format!("{} non-finite points dropped", filtered.counts.non_finite));
         }
-        let clone_seq = self.clones.push(&mut self.filter, scan.t)?.seq;
+        let clone_seq = self.clone_scan_pose(scan)?;
         let mut data = ScanData { t: scan.t, points: filtered.points, clone_seq, ..ScanData::default() };
         data.set_static_points(None);
         report.preprocess_s = started.elapsed().as_secs_f64();
@@ -42,6 +42,21 @@ impl RioEstimator {
         report.bookkeeping_s = lap.elapsed().as_secs_f64();
         report.processing_s = started.elapsed().as_secs_f64();
         Ok(report)
+    }
+
+    /// Clones the pose of the scan's measurement time; returns the clone's sequence number.
+    /// With the radar time offset `δt` estimated, that time is `t + δt` and the clone moves
+    /// with `δt` at the IMU's velocity and angular rate (eskf::Filter::clone_blocks_at_offset):
+    /// every stage that measures from the scan's pose then carries the `δt` Jacobian through
+    /// the covariance (docs/rio-models.md, "Radar time offset").
+    fn clone_scan_pose(&mut self, scan: &RadarScan) -> Result<u64> {
+        let Some(offset) = self.blocks.time_offset else { return Ok(self.clones.push(&mut self.filter, scan.t)?.seq) };
+        let imu = self.blocks.imu.read(self.filter.state())?;
+        let rates = [
+            nalgebra::DVector::from_column_slice(imu.v.as_slice()),
+            nalgebra::DVector::from_column_slice((self.last_imu.gyro - imu.b_g).as_slice()),
+        ];
+        Ok(self.clones.push_at_offset(&mut self.filter, scan.t, offset, &rates)?.seq)
     }
 
     /// Each stage's `process`, in order. The processing budget (docs/flight-stack.md): a

@@ -10,7 +10,7 @@
 use super::scan_data::ScanData;
 use super::UpdateCounts;
 use crate::models::{PoseBlocks, RadarExtrinsics, RadarGeometry};
-use eskf::{BlockId, CloneFifo, Filter, Result, Time};
+use eskf::{BlockId, CloneFifo, Filter, FilterError, Result, Time};
 use sensors::imu::ImuBlocks;
 use sensors::ImuSample;
 use serde::Serialize;
@@ -26,7 +26,9 @@ pub struct EstimatorBlocks {
 }
 
 impl EstimatorBlocks {
-    /// The current pose and the extrinsics: maps points into the current radar frame.
+    /// The current IMU pose and the extrinsics: maps points into the radar frame at the
+    /// state's time (what a velocity measurement such as the Doppler's reads; position
+    /// measurements use [`StageContext::scan_geometry`]).
     pub fn radar_geometry(&self) -> RadarGeometry {
         RadarGeometry { pose: PoseBlocks::of_imu(&self.imu), extrinsics: self.extrinsics }
     }
@@ -44,6 +46,24 @@ pub struct StageContext<'a> {
     pub recent_imu: &'a [ImuSample],
     /// Radar scans processed so far, the current one included.
     pub scan_index: u64,
+}
+
+impl StageContext<'_> {
+    /// The pose at the scan's measurement time: the scan's clone (the newest), which
+    /// moves with the radar time offset when that is estimated
+    /// (eskf::Filter::clone_blocks_at_offset). Without an estimated offset it is an exact
+    /// copy of the current pose, and measuring from it is the same update.
+    pub fn scan_pose(&self) -> Result<PoseBlocks> {
+        let newest = self.clones.newest().ok_or_else(|| FilterError::model("scan pose", "no clone of the scan"))?;
+        PoseBlocks::of_clone(newest)
+    }
+
+    /// The scan's pose and the extrinsics: maps points into the radar frame of the scan's
+    /// measurement time (ranges, landmarks, past points), so that position measurements
+    /// carry the time offset's Jacobian through the clone.
+    pub fn scan_geometry(&self) -> Result<RadarGeometry> {
+        Ok(RadarGeometry { pose: self.scan_pose()?, extrinsics: self.blocks.extrinsics })
+    }
 }
 
 /// One stage's share of a report: its updates, its timing and what else it has to say.

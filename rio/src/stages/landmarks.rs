@@ -7,7 +7,7 @@ use super::{counts, detection_uncertainty, Matching};
 use crate::config::{LandmarkConfig, RioConfig};
 use crate::estimator::{ScanData, ScanStage, StageContext, StageReport};
 use crate::matching::associate::{associate, Association, UncertainPoint};
-use crate::models::{initialize_landmark, LandmarkDistance, LandmarkObservation, PointNoise, PoseBlocks};
+use crate::models::{initialize_landmark, LandmarkDistance, LandmarkObservation, PointNoise};
 use eskf::{BlockId, LandmarkPool, Result};
 use nalgebra::Vector3;
 use std::collections::VecDeque;
@@ -118,7 +118,7 @@ impl ScanStage for LandmarkStage {
             .map(|&(l, d)| LandmarkObservation { landmark: ids[l], range: scan.detections()[d].position.norm() })
             .collect();
         if !observations.is_empty() {
-            let pose = PoseBlocks::of_imu(&ctx.blocks.imu);
+            let pose = ctx.scan_pose()?;
             let mut model = LandmarkDistance::new(pose, ctx.blocks.extrinsics, observations, self.config.range_sigma)?;
             model.probability = self.config.gate_probability;
             report.updates = counts(&ctx.filter.update(&model)?);
@@ -160,7 +160,7 @@ impl LandmarkStage {
     /// included) plus the prediction σ. After a lap the pose has drifted since the
     /// landmark was initialised; its own covariance alone would make the gate too tight.
     fn predict(&self, ctx: &mut StageContext, id: BlockId<Vector3<f64>>) -> Result<UncertainPoint> {
-        let geometry = ctx.blocks.radar_geometry();
+        let geometry = ctx.scan_geometry()?;
         let predicted = geometry.landmark(ctx.filter.state(), id)?;
         let covariance = geometry.covariance(ctx.filter, &predicted)? + self.config.matching.prediction_covariance;
         Ok(UncertainPoint { point: predicted.point, covariance })
@@ -231,7 +231,7 @@ impl LandmarkStage {
                     _ => continue,
                 }
             }
-            let current = PoseBlocks::of_imu(&ctx.blocks.imu);
+            let current = ctx.scan_pose()?;
             let (state, extrinsics) = (ctx.filter.state(), &ctx.blocks.extrinsics);
             let init =
                 initialize_landmark(state, &current, extrinsics, &trail.newest().point, &self.config.point_noise)?;

@@ -87,7 +87,7 @@ impl ScanStage for TrailStage {
             matched[f] = true;
         }
         if self.config.update && !observations.is_empty() {
-            let (pose, noise) = (PoseBlocks::of_imu(&ctx.blocks.imu), self.config.point_noise);
+            let (pose, noise) = (ctx.scan_pose()?, self.config.point_noise);
             let ext = ctx.blocks.extrinsics;
             let mut model = TrailDistance::new(pose, ext, observations, self.config.range_sigma, noise)?;
             model.probability = self.config.gate_probability;
@@ -113,7 +113,7 @@ impl TrailStage {
     /// (eq. 5), with the past point's noise rotated along and the prediction σ; and the
     /// index of the trail of each prediction (a trail whose clone left has none).
     fn predict(&self, ctx: &StageContext) -> Result<(Vec<UncertainPoint>, Vec<usize>)> {
-        let geometry = ctx.blocks.radar_geometry();
+        let geometry = ctx.scan_geometry()?;
         let mut predictions = Vec::new();
         let mut predicted_trails = Vec::new();
         for (index, trail) in self.trails.iter().enumerate() {
