@@ -9,7 +9,7 @@
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use rio::{RioConfig, RioEstimator};
-use rio_cli::sim::{simulate, SimConfig, Simulation};
+use rio_sim::{simulate, SimConfig, Simulation};
 use sensors::imu::{init_from_state, ImuState, InitSigmas};
 use sensors::{ImuSample, RadarPoint, RadarScan, Record};
 use std::hint::black_box;
@@ -188,11 +188,11 @@ fn bench_estimator(c: &mut Criterion) {
     // Where a scan's time goes is in docs/performance.md; the spread over the whole
     // mission (the estimator's own per-scan wall time) is printed here.
     for (name, s) in [("mission", &sim), ("dense mission", &dense_sim)] {
-        let out = rio_cli::run::run(
+        let out = rio_batch::run::run(
             &s.records(),
             &RioConfig::default(),
             &s.extrinsics,
-            rio_cli::run::Start::Pose(s.ground_truth[0]),
+            rio_batch::run::Start::Pose(s.ground_truth[0]),
         )
         .unwrap();
         let mut t: Vec<f64> = out.scans.iter().map(|r| r.processing_s * 1e6).collect();

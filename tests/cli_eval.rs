@@ -1,11 +1,11 @@
 //! `rio eval EST GT [--json]`: the stable interface scripts rely on, checked against the
-//! evo reference values in tests/data/eval/reference.toml.
+//! evo reference values in eval/tests/data/reference.toml.
 
 use std::path::PathBuf;
 use std::process::Command;
 
 fn data(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/eval").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("eval/tests/data").join(name)
 }
 
 #[test]

@@ -15,8 +15,9 @@
 use clap::Parser;
 use rayon::prelude::*;
 use rio::{Ablation, RioConfig};
-use rio_cli::run::{run, Start};
-use rio_cli::sim::{matched_estimator_config, simulate, SimConfig};
+use rio_batch::matched_estimator_config;
+use rio_batch::run::{run, Start};
+use rio_sim::{simulate, SimConfig};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::PathBuf;

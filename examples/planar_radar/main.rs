@@ -28,7 +28,7 @@ use rio::config::DopplerModel;
 use rio::estimator::ScanStage;
 use rio::stages::{DopplerStage, DopplerStageConfig};
 use rio::{RioConfig, RioEstimator, ScanReport};
-use rio_cli::sim::{simulate, Simulation};
+use rio_sim::{simulate, Simulation};
 use sensors::imu::{init_from_state, ImuState, InitSigmas};
 use sensors::RadarScan;
 

@@ -4,7 +4,7 @@
 
 use nalgebra::Vector3;
 use rio::preprocess::PointFilterConfig;
-use rio_cli::sim::SimConfig;
+use rio_sim::SimConfig;
 use sensors::{RadarPoint, RadarScan};
 
 /// Half the vertical beam, deg: points come from elevations in ±this.

@@ -12,9 +12,9 @@
 
 use clap::Parser;
 use rio::RioConfig;
-use rio_cli::report::{Chart, Panel, Series};
-use rio_cli::run::{run, Start};
-use rio_cli::sim::{simulate, SimConfig, Simulation};
+use rio_batch::run::{run, Start};
+use rio_report::{Chart, Panel, Series};
+use rio_sim::{simulate, SimConfig, Simulation};
 use sensors::Record;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -147,7 +147,7 @@ fn loglog_slope(cases: &[Case]) -> f64 {
 
 /// The two plots: time per scan against points, and against landmarks.
 fn charts(cases: &[Case], by_landmarks: &[(f64, f64)], exponent: f64) -> [(&'static str, Chart); 2] {
-    use plotters::style::RGBColor;
+    use rio_report::RGBColor;
     let (blue, red) = (RGBColor(31, 119, 180), RGBColor(214, 39, 40));
     let points: Vec<(f64, f64)> = cases.iter().map(|c| (c.points, c.scan_ms)).collect();
     let panel = |name: String, color, data: Vec<(f64, f64)>| Panel {

@@ -1,7 +1,7 @@
 //! Sparse-aware covariance operations against dense references, at RIO sizes:
 //! 15 IMU + 6 calibration + 7 clones x 6 + L landmarks x 3.
 //!
-//! cargo bench -p eskf --bench covariance
+//! cargo bench -p manifold-eskf --bench covariance
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
 use eskf::{AnyBlockId, CloneFifo, Filter, Gating, LandmarkPool, Linearization, Time};

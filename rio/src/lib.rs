@@ -16,4 +16,4 @@ pub mod trails;
 
 pub use config::{Ablation, RioConfig};
 pub use estimator::{RioEstimator, ScanReport};
-pub use online::{OnlineEstimator, Output};
+pub use online::{Estimate, OnlineEstimator, Output};

@@ -162,7 +162,7 @@ fn mostly_outliers_gives_too_few_inliers() {
     assert!(matches!(estimate_ego_velocity(&points, &config, 0), Err(RansacError::TooFewInliers { .. })));
 }
 
-/// Release timing probe: `cargo test -p rio --release --test doppler_ransac -- --ignored --nocapture`.
+/// Release timing probe: `cargo test -p rio-estimator --release --test doppler_ransac -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn timing_100_points() {

@@ -7,7 +7,7 @@ pub mod imu;
 pub mod io;
 pub mod trajectory;
 
-pub use data::{BaroSample, Extrinsics, ImuSample, RadarPoint, RadarScan, Record, StampedPose};
+pub use data::{BaroSample, Extrinsics, ImuSample, PoseCovariance, RadarPoint, RadarScan, Record, StampedPose};
 pub use eskf::Time;
 pub use imu::{propagate, ImuNoise, ImuPropagation, ImuState};
 pub use trajectory::Trajectory;

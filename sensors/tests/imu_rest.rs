@@ -201,7 +201,7 @@ fn unordered_and_too_few_samples_are_errors() {
 }
 
 /// The numbers in docs/imu.md ("Rest detection, measured"), over 200 seeds at 3x
-/// the drone noise: `cargo test --release -p sensors --test imu_rest -- --ignored --nocapture`.
+/// the drone noise: `cargo test --release -p rio-sensors --test imu_rest -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn measure_false_breaks_and_the_end_of_rest() {

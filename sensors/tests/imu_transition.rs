@@ -130,7 +130,7 @@ fn q_is_symmetric_psd_and_scales_with_dt() {
     assert_eq!(z.phi, sensors::imu::ImuMatrix::identity());
 }
 
-/// Timing, not correctness: `cargo test --release -p sensors --test imu_transition -- --ignored --nocapture`.
+/// Timing, not correctness: `cargo test --release -p rio-sensors --test imu_transition -- --ignored --nocapture`.
 #[test]
 #[ignore]
 fn propagate_timing() {

@@ -121,11 +121,11 @@ pub struct MontecarloArgs {
     #[arg(long, value_name = "S1,S2,...", value_delimiter = ',', value_parser = parse_noise_scale)]
     pub noise_scale: Vec<f64>,
     /// Start every run's extrinsics M metres and DEG degrees per axis off the truth (as
-    /// tests/calibration_convergence.rs: translation minus (M, M, M), rotation by Euler
+    /// rio/tests/calibration_convergence.rs: translation minus (M, M, M), rotation by Euler
     /// angles (DEG, DEG, DEG)), the calibration prior loosened to σ = M and DEG.
     /// Default: start at the true extrinsics.
     #[arg(long, value_name = "M,DEG", value_parser = parse_calibration_offset)]
-    pub calibration_offset: Option<rio_cli::montecarlo::CalibrationOffset>,
+    pub calibration_offset: Option<rio_batch::montecarlo::CalibrationOffset>,
     /// Output folder for montecarlo.json, montecarlo_nees.csv and the plots.
     #[arg(long, value_name = "DIR", default_value = DEFAULT_MONTECARLO_OUT)]
     pub out: PathBuf,
@@ -229,14 +229,14 @@ pub struct MavlinkArgs {
     /// Send the estimate as MAVLink 2 ODOMETRY (and a 1 Hz HEARTBEAT) over UDP while the run
     /// goes, e.g. udp:127.0.0.1:14580 (PX4 SITL's onboard link).
     #[arg(long, value_name = "udp:HOST:PORT", value_parser = parse_endpoint)]
-    pub mavlink: Option<rio_cli::mavlink::Endpoint>,
+    pub mavlink: Option<rio_mavlink::Endpoint>,
 
     /// `realtime`: send at the recording's speed (the run waits); `fast`: as fast as the run goes.
     #[arg(long, value_enum, value_name = "PACE", default_value_t = PaceArg::Realtime, requires = "mavlink")]
     pub mavlink_pace: PaceArg,
 
     /// Most ODOMETRY messages per second of recording time (at most one per IMU sample).
-    #[arg(long, value_name = "HZ", default_value_t = rio_cli::mavlink::bridge::DEFAULT_RATE_HZ,
+    #[arg(long, value_name = "HZ", default_value_t = rio_mavlink::bridge::DEFAULT_RATE_HZ,
           value_parser = parse_rate, requires = "mavlink")]
     pub mavlink_rate: f64,
 
@@ -252,19 +252,19 @@ pub struct MavlinkArgs {
 
 fn parse_noise_scale(s: &str) -> Result<f64, String> {
     let x: f64 = s.trim().parse().map_err(|_| format!("'{s}' is not a number"))?;
-    rio_cli::sim::check_noise_scale(x).map_err(|e| e.to_string())
+    rio_sim::check_noise_scale(x).map_err(|e| e.to_string())
 }
 
-fn parse_calibration_offset(s: &str) -> Result<rio_cli::montecarlo::CalibrationOffset, String> {
-    s.parse().map_err(|e: rio_cli::montecarlo::BadCalibrationOffset| e.to_string())
+fn parse_calibration_offset(s: &str) -> Result<rio_batch::montecarlo::CalibrationOffset, String> {
+    s.parse().map_err(|e: rio_batch::montecarlo::BadCalibrationOffset| e.to_string())
 }
 
-fn parse_endpoint(s: &str) -> Result<rio_cli::mavlink::Endpoint, String> {
-    s.parse().map_err(|e: rio_cli::mavlink::EndpointError| e.to_string())
+fn parse_endpoint(s: &str) -> Result<rio_mavlink::Endpoint, String> {
+    s.parse().map_err(|e: rio_mavlink::EndpointError| e.to_string())
 }
 
 fn parse_rate(s: &str) -> Result<f64, String> {
-    let max = rio_cli::mavlink::bridge::MAX_RATE_HZ;
+    let max = rio_mavlink::bridge::MAX_RATE_HZ;
     match s.parse::<f64>() {
         Ok(r) if r.is_finite() && r > 0.0 && r <= max => Ok(r),
         _ => Err(format!("'{s}' is not a rate in Hz in (0, {max}]")),
@@ -280,11 +280,11 @@ pub enum PaceArg {
     Fast,
 }
 
-impl From<PaceArg> for rio_cli::mavlink::Pace {
+impl From<PaceArg> for rio_mavlink::Pace {
     fn from(p: PaceArg) -> Self {
         match p {
-            PaceArg::Realtime => rio_cli::mavlink::Pace::Realtime,
-            PaceArg::Fast => rio_cli::mavlink::Pace::Fast,
+            PaceArg::Realtime => rio_mavlink::Pace::Realtime,
+            PaceArg::Fast => rio_mavlink::Pace::Fast,
         }
     }
 }
@@ -298,11 +298,11 @@ pub enum MavFrameArg {
     LocalNed,
 }
 
-impl From<MavFrameArg> for rio_cli::mavlink::MavFrameChoice {
+impl From<MavFrameArg> for rio_mavlink::MavFrameChoice {
     fn from(f: MavFrameArg) -> Self {
         match f {
-            MavFrameArg::LocalFrd => rio_cli::mavlink::MavFrameChoice::LocalFrd,
-            MavFrameArg::LocalNed => rio_cli::mavlink::MavFrameChoice::LocalNed,
+            MavFrameArg::LocalFrd => rio_mavlink::MavFrameChoice::LocalFrd,
+            MavFrameArg::LocalNed => rio_mavlink::MavFrameChoice::LocalNed,
         }
     }
 }
@@ -472,11 +472,11 @@ pub enum ScenarioArg {
     Random,
 }
 
-impl From<ScenarioArg> for rio_cli::sim::Scenario {
+impl From<ScenarioArg> for rio_sim::Scenario {
     fn from(s: ScenarioArg) -> Self {
         match s {
-            ScenarioArg::Mission => rio_cli::sim::Scenario::Mission,
-            ScenarioArg::Random => rio_cli::sim::Scenario::Random,
+            ScenarioArg::Mission => rio_sim::Scenario::Mission,
+            ScenarioArg::Random => rio_sim::Scenario::Random,
         }
     }
 }
@@ -505,7 +505,7 @@ impl RunArgs {
                 baro_topic: None,
             },
             mavlink: MavlinkArgs {
-                mavlink_rate: rio_cli::mavlink::bridge::DEFAULT_RATE_HZ,
+                mavlink_rate: rio_mavlink::bridge::DEFAULT_RATE_HZ,
                 mavlink_sysid: 1,
                 ..MavlinkArgs::default()
             },

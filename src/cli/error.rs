@@ -53,8 +53,8 @@ impl From<sensors::io::WriteError> for CliError {
     }
 }
 
-impl From<rio_cli::sim::SimError> for CliError {
-    fn from(e: rio_cli::sim::SimError) -> Self {
+impl From<rio_sim::SimError> for CliError {
+    fn from(e: rio_sim::SimError) -> Self {
         CliError::input(e)
     }
 }

@@ -3,10 +3,8 @@
 
 use super::args::EvalArgs;
 use super::error::{CliError, CliResult};
-use rio_cli::eval::{
-    evaluate, evaluate_with_covariances, format_table, from_estimates, EvalOptions, Metrics, Spread, Timing,
-};
-use rio_cli::run::RunOutput;
+use rio_batch::run::RunOutput;
+use rio_eval::{evaluate, evaluate_with_covariances, format_table, EvalOptions, Metrics, Timing};
 use sensors::{Extrinsics, StampedPose};
 
 /// `rio eval`: prints the table, or with `--json` one JSON object with the metrics.json keys.
@@ -32,10 +30,10 @@ pub fn run_metrics(
     true_extrinsics: Option<Extrinsics>,
     duration_s: f64,
 ) -> CliResult<Metrics> {
-    let (poses, covariances) = from_estimates(&out.estimates);
+    let (poses, covariances) = rio_batch::run::estimated_poses(&out.estimates);
     let timing = Timing {
-        imu_propagation_us: Spread::of(&out.timing.imu_propagation, 1e6),
-        radar_scan_ms: Spread::of(&out.timing.radar_scan, 1e3),
+        imu_propagation_us: rio_batch::run::spread_of(&out.timing.imu_propagation, 1e6),
+        radar_scan_ms: rio_batch::run::spread_of(&out.timing.radar_scan, 1e3),
         realtime_factor: Some(duration_s / out.wall_s.max(1e-9)),
     };
     let options = EvalOptions {

@@ -5,10 +5,11 @@ use super::error::{CliError, CliResult};
 use super::output::create_dir;
 use super::progress;
 use clap::Args;
-use rio_cli::fly::metrics::format_table;
-use rio_cli::fly::report::{report_html, write_file, write_mission};
-use rio_cli::fly::{fly, mission_metrics, FaultConfig, FlyConfig};
-use rio_cli::sim::{EstimatorNoise, SimConfig};
+use rio_batch::EstimatorNoise;
+use rio_fly::metrics::format_table;
+use rio_fly::report::{report_html, write_file, write_mission};
+use rio_fly::{fly, mission_metrics, FaultConfig, FlyConfig};
+use rio_sim::SimConfig;
 use std::path::PathBuf;
 
 pub const FLY_EXAMPLES: &str = "\
@@ -138,7 +139,7 @@ pub fn fly_command(args: &FlyArgs) -> CliResult<()> {
     create_dir(&args.out)?;
     let io = |e: std::io::Error| CliError::input(format!("cannot write the output: {e}"));
 
-    let mission_s = rio_cli::fly::Mission::new(&base.sim.mission, &base.landing).map_err(CliError::input)?.deadline();
+    let mission_s = rio_fly::Mission::new(&base.sim.mission, &base.landing).map_err(CliError::input)?.deadline();
     let bar = progress::bar("flying ", (mission_s * args.missions as f64).ceil() as u64);
     let (mut rows, mut figures, mut failures) = (Vec::new(), Vec::new(), Vec::new());
     for i in 0..args.missions {

@@ -7,8 +7,8 @@ use super::output::{create_dir, write_outputs};
 use super::reports::{write_reports, ReportInputs};
 use clap::Args;
 use rio::RioConfig;
-use rio_cli::live::{radar, run_session, AutopilotLink, HostClock, RadarInput, SessionConfig, SessionOutcome, Status};
-use rio_cli::mavlink::{Bridge, BridgeConfig, Endpoint, UdpSink};
+use rio_live::{radar, run_session, AutopilotLink, HostClock, RadarInput, SessionConfig, SessionOutcome, Status};
+use rio_mavlink::{Bridge, BridgeConfig, Endpoint, UdpSink};
 use sensors::io::read_calibration;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -63,7 +63,7 @@ pub struct LiveArgs {
     #[arg(long, value_name = "ID", default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..))]
     pub mavlink_sysid: u8,
     /// Estimates per second sent as ODOMETRY and kept for the output folder.
-    #[arg(long, value_name = "HZ", default_value_t = rio_cli::mavlink::bridge::DEFAULT_RATE_HZ)]
+    #[arg(long, value_name = "HZ", default_value_t = rio_mavlink::bridge::DEFAULT_RATE_HZ)]
     pub rate: f64,
     /// Output folder, written at the stop.
     #[arg(long, value_name = "DIR", default_value = "rio-live")]
@@ -78,7 +78,7 @@ fn parse_link(s: &str) -> Result<AutopilotLink, String> {
 }
 
 fn parse_endpoint(s: &str) -> Result<Endpoint, String> {
-    s.parse().map_err(|e: rio_cli::mavlink::EndpointError| e.to_string())
+    s.parse().map_err(|e: rio_mavlink::EndpointError| e.to_string())
 }
 
 /// Every warning of the session, one per line (the summary shows the first few).
@@ -118,7 +118,7 @@ pub fn live_command(args: &LiveArgs) -> CliResult<()> {
     let (tx, rx) = mpsc::channel();
     let radar_thread =
         radar::spawn(radar, clock, tx.clone(), stop.clone()).map_err(|e| CliError::input(format!("--radar: {e}")))?;
-    let autopilot_thread = rio_cli::live::autopilot::spawn(&args.imu, args.mavlink_sysid, clock, tx, stop.clone())
+    let autopilot_thread = rio_live::autopilot::spawn(&args.imu, args.mavlink_sysid, clock, tx, stop.clone())
         .map_err(|e| CliError::input(format!("--imu: {e}")))?;
 
     let config = SessionConfig { estimator, extrinsics, record_rate_hz: args.rate, duration };
@@ -179,7 +179,7 @@ fn write_live_output(args: &LiveArgs, outcome: &SessionOutcome, bridge: Option<&
     listed.push('\n');
     std::fs::write(&warnings, listed)
         .map_err(|e| CliError::input(format!("{}: cannot write: {e}", warnings.display())))?;
-    let plots = rio_cli::report::PlotInputs { run, truth: &[], true_extrinsics: None };
+    let plots = rio_report::PlotInputs { run, truth: &[], true_extrinsics: None };
     write_reports(&args.out, &ReportInputs { summary: &text, metrics: None, plots: Some(plots) })?;
     super::print_stdout(&format!("{text}output: {}\n", args.out.display()));
     Ok(())

@@ -7,9 +7,10 @@ use super::error::{CliError, CliResult};
 use super::output::create_dir;
 use super::progress;
 use rio::Ablation;
-use rio_cli::montecarlo::{aggregate, run_all, MonteCarloConfig};
-use rio_cli::report::Plot;
-use rio_cli::sim::{EstimatorNoise, SimConfig};
+use rio_batch::montecarlo::{aggregate, run_all, MonteCarloConfig};
+use rio_batch::EstimatorNoise;
+use rio_report::Plot;
+use rio_sim::SimConfig;
 use std::path::Path;
 use std::time::Instant;
 
@@ -74,9 +75,9 @@ pub fn montecarlo_command(args: &MontecarloArgs) -> CliResult<()> {
     };
     write(JSON_FILE, &format!("{json}\n"))?;
     write(NEES_FILE, &report.nees_csv())?;
-    write_plot(&args.out, &rio_cli::report::montecarlo_nees_plot(&report))?;
+    write_plot(&args.out, &rio_report::montecarlo_nees_plot(&report))?;
     if !args.noise_scale.is_empty() {
-        write_plot(&args.out, &rio_cli::report::noise_scale_plot(&report))?;
+        write_plot(&args.out, &rio_report::noise_scale_plot(&report))?;
     }
     let failures: String = report
         .per_run

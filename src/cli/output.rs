@@ -4,7 +4,7 @@
 //! written by [`super::reports::write_reports`].
 
 use super::error::{CliError, CliResult};
-use rio_cli::run::RunOutput;
+use rio_batch::run::RunOutput;
 use sensors::io::{write_calibration, write_tum, StateRow, StatesCsvWriter};
 use sensors::StampedPose;
 use std::path::{Path, PathBuf};

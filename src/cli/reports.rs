@@ -1,7 +1,7 @@
 //! The reports of a run, written into its output folder after the estimator's files.
 //!
-//! summary.txt (the printed summary table), metrics.json (src/eval/) when there is ground
-//! truth, and the plots (*.svg, *.png) with report.html (src/report/).
+//! summary.txt (the printed summary table), metrics.json (eval/src/) when there is ground
+//! truth, and the plots (*.svg, *.png) with report.html (report/src/).
 
 use super::error::{CliError, CliResult};
 use std::path::Path;
@@ -13,10 +13,10 @@ pub struct ReportInputs<'a> {
     /// The summary table, as printed.
     pub summary: &'a str,
     /// The metrics, when there is ground truth.
-    pub metrics: Option<&'a rio_cli::eval::Metrics>,
+    pub metrics: Option<&'a rio_eval::Metrics>,
     /// The run, its ground truth (empty when none) and the true extrinsics, for the plots
-    /// and report.html (src/report/).
-    pub plots: Option<rio_cli::report::PlotInputs<'a>>,
+    /// and report.html (report/src/).
+    pub plots: Option<rio_report::PlotInputs<'a>>,
 }
 
 /// Writes every report that exists into `out_dir` (which must exist).
@@ -30,7 +30,7 @@ pub fn write_reports(out_dir: &Path, inputs: &ReportInputs) -> CliResult<()> {
             .map_err(|e| CliError::input(format!("{}: cannot write: {e}", path.display())))?;
     }
     if let Some(p) = &inputs.plots {
-        rio_cli::report::write_report(out_dir, p, inputs.summary, inputs.metrics)
+        rio_report::write_report(out_dir, p, inputs.summary, inputs.metrics)
             .map_err(|e| CliError::input(format!("{}: cannot write the report: {e}", out_dir.display())))?;
     }
     Ok(())

@@ -8,9 +8,10 @@ use super::progress;
 use super::reports::{write_reports, ReportInputs};
 use super::summary::{summary, SummaryInput};
 use rio::RioConfig;
-use rio_cli::mavlink::{Bridge, BridgeConfig, GyroCursor, UdpSink};
-use rio_cli::run::{run_with_hooks, Start};
-use rio_cli::sim::{simulate, EstimatorNoise, SimConfig};
+use rio_batch::run::{run_with_hooks, Start};
+use rio_batch::EstimatorNoise;
+use rio_mavlink::{Bridge, BridgeConfig, GyroCursor, UdpSink};
+use rio_sim::{simulate, SimConfig};
 use sensors::io::{is_ros2_bag, open_recording, read_calibration, RosReadOptions};
 use sensors::{Extrinsics, Record, StampedPose};
 use std::path::{Path, PathBuf};
@@ -53,7 +54,7 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
     let noise = EstimatorNoise::matched_if(args.matched_noise);
     match &input.sim {
         // As a user runs it: the estimator's own noise settings, told the radar's aliasing
-        // limit; the simulator's noise only on request (src/sim/estimator_noise.rs).
+        // limit; the simulator's noise only on request (batch/src/estimator_noise.rs).
         Some(sim) => config = noise.apply(sim, config),
         None if args.matched_noise => {
             return Err(CliError::input(format!(
@@ -138,7 +139,7 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
     } else {
         None
     };
-    let plots = rio_cli::report::PlotInputs { run: &out, truth: &input.truth, true_extrinsics: input.true_extrinsics };
+    let plots = rio_report::PlotInputs { run: &out, truth: &input.truth, true_extrinsics: input.true_extrinsics };
     write_reports(&args.out, &ReportInputs { summary: &text, metrics: metrics.as_ref(), plots: Some(plots) })?;
     let total_s = writing.elapsed().as_secs_f64();
     let written =
@@ -160,7 +161,7 @@ fn estimator_noise_line(simulated: Option<EstimatorNoise>, config: Option<&Path>
     }
 }
 
-fn open_bridge(endpoint: &rio_cli::mavlink::Endpoint, args: &MavlinkArgs) -> CliResult<Bridge<UdpSink>> {
+fn open_bridge(endpoint: &rio_mavlink::Endpoint, args: &MavlinkArgs) -> CliResult<Bridge<UdpSink>> {
     let sink = UdpSink::open(endpoint).map_err(|e| CliError::input(format!("--mavlink {e}")))?;
     let config = BridgeConfig {
         rate_hz: args.mavlink_rate,

@@ -3,7 +3,7 @@
 
 use super::args::SimulateArgs;
 use super::error::{CliError, CliResult};
-use rio_cli::sim::{simulate, SimConfig};
+use rio_sim::{simulate, SimConfig};
 use sensors::io::RosWriteOptions;
 use std::time::Instant;
 

@@ -2,8 +2,8 @@
 
 use rio::config::RadarNoiseConfig;
 use rio::estimator::StageReport;
-use rio_cli::eval::Spread;
-use rio_cli::run::{position_errors, RunOutput};
+use rio_batch::run::{position_errors, RunOutput};
+use rio_eval::Spread;
 use sensors::{Extrinsics, StampedPose};
 use std::fmt::Write;
 
@@ -102,8 +102,8 @@ fn write_summary(t: &mut String, s: &SummaryInput) -> std::fmt::Result {
         out.wall_s,
         s.duration_s / out.wall_s.max(1e-9)
     )?;
-    write_spread(t, "per radar scan", Spread::of(&out.timing.radar_scan, 1e3), "ms", 3)?;
-    write_spread(t, "per IMU propagation", Spread::of(&out.timing.imu_propagation, 1e6), "us", 2)?;
+    write_spread(t, "per radar scan", rio_batch::run::spread_of(&out.timing.radar_scan, 1e3), "ms", 3)?;
+    write_spread(t, "per IMU propagation", rio_batch::run::spread_of(&out.timing.imu_propagation, 1e6), "us", 2)?;
     if !s.read_warnings.is_empty() {
         writeln!(t, "  {} reader warnings, first: {}", s.read_warnings.len(), s.read_warnings[0])?;
     }

@@ -16,8 +16,10 @@
 //! the scan. The batch `rio run` path uses this interface with delay 0, where the output is
 //! the filter state itself.
 
+mod estimate;
 mod output;
 
+pub use estimate::Estimate;
 pub use output::Output;
 
 use crate::config::RioConfig;
@@ -131,6 +133,20 @@ impl OnlineEstimator {
     /// The state at the newest IMU sample, with the bias-corrected rates.
     pub fn latest(&self) -> Output {
         Output::new(self.newest.t, self.latest, &self.newest)
+    }
+
+    /// [`latest`](Self::latest) with its pose covariance and the extrinsics.
+    pub fn estimate(&mut self) -> Estimate {
+        let latest = self.latest();
+        let cov = self.latest_covariance();
+        let block = |k: usize| nalgebra::Matrix3::from_fn(|i, j| cov[(k + i, k + j)]);
+        Estimate {
+            t: latest.t,
+            state: latest.state,
+            covariance: sensors::PoseCovariance { position: block(0), orientation: block(3) },
+            imu_variance: std::array::from_fn(|k| cov[(k, k)]),
+            extrinsics: self.filter().extrinsics(),
+        }
     }
 
     /// The 15 × 15 covariance of [`latest`](Self::latest) ([δp, δθ, δv, δb_a, δb_g]): the

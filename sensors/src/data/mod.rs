@@ -12,6 +12,6 @@ mod record;
 
 pub use baro_sample::BaroSample;
 pub use imu_sample::ImuSample;
-pub use pose::{Extrinsics, StampedPose};
+pub use pose::{Extrinsics, PoseCovariance, StampedPose};
 pub use radar_scan::{RadarPoint, RadarScan};
 pub use record::Record;

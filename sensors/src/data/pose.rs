@@ -1,5 +1,5 @@
 use eskf::Time;
-use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Matrix3, Translation3, UnitQuaternion, Vector3};
 
 /// A timestamped pose of the IMU (body) frame in the world frame, as in a TUM file
 /// or a ground-truth topic.
@@ -10,6 +10,22 @@ pub struct StampedPose {
     pub position: Vector3<f64>,
     /// R_WI as a Hamilton unit quaternion: rotates IMU-frame vectors into the world frame.
     pub orientation: UnitQuaternion<f64>,
+}
+
+/// Position and orientation covariance of one estimate (m², rad²; orientation in the body
+/// frame, right perturbation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseCovariance {
+    pub position: Matrix3<f64>,
+    pub orientation: Matrix3<f64>,
+}
+
+impl PoseCovariance {
+    /// Diagonal covariance from standard deviations .
+    pub fn from_sigmas(position_sigma: [f64; 3], orientation_sigma: [f64; 3]) -> Self {
+        let sq = |s: [f64; 3]| Matrix3::from_diagonal(&Vector3::from(s).map(|x| x * x));
+        PoseCovariance { position: sq(position_sigma), orientation: sq(orientation_sigma) }
+    }
 }
 
 /// The pose of a sensor in the IMU frame (e.g. the radar-to-IMU extrinsics):

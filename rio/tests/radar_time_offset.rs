@@ -1,0 +1,75 @@
+//! The radar time offset as a filter block (docs/rio-models.md, "Radar time offset"),
+//! against simulated radar stamps that lag their measurements (`[radar] time_offset_s`).
+//!
+//! - Exact data (noise-free sensors) on a random flight, every stage on and the
+//!   calibration estimated: a 30 ms offset is recovered to within 2 ms and a zero offset
+//!   to within 0.5 ms. The Doppler model carries `δt` through its own Jacobian, the
+//!   distance models through the scan's clone, taken at `t + δt`.
+//! - Noisy data on the defaults: estimating the offset costs nothing when there is none,
+//!   and does not make a 30 ms offset worse than leaving it alone.
+
+use rio::RioConfig;
+use rio_batch::run::{run, RunOutput, Start};
+use rio_batch::EstimatorNoise;
+use rio_eval::{evaluate, EvalOptions};
+use rio_sim::{simulate, Scenario, SimConfig};
+use sensors::StampedPose;
+
+const OFFSET_S: f64 = 0.030;
+
+fn flight(seed: u64, offset_s: f64, noise_free: bool, scenario: Scenario) -> (rio_sim::Simulation, RioConfig) {
+    let mut cfg = SimConfig { seed, scenario, noise_free, ..SimConfig::default() };
+    cfg.radar.time_offset_s = offset_s;
+    let sim = simulate(&cfg).unwrap();
+    let config = EstimatorNoise::Defaults.apply(&sim.config, RioConfig::default());
+    (sim, config)
+}
+
+fn estimated_offset(out: &RunOutput) -> f64 {
+    out.scans.last().expect("scans were fused").time_offset_s
+}
+
+fn run_from_rest(sim: &rio_sim::Simulation, config: &RioConfig) -> RunOutput {
+    let start = Start::Rest { reference: Some(sim.ground_truth[0]) };
+    run(&sim.records(), config, &sim.extrinsics, start).unwrap()
+}
+
+fn final_drift_percent(out: &RunOutput, truth: &[StampedPose]) -> f64 {
+    let poses: Vec<StampedPose> =
+        out.estimates.iter().map(|e| StampedPose { t: e.t, position: e.state.p, orientation: e.state.q }).collect();
+    evaluate(&poses, truth, &EvalOptions::default()).unwrap().final_drift_percent.expect("the flight has a length")
+}
+
+#[test]
+fn exact_data_give_the_offset_to_2_ms() {
+    for (offset, tolerance) in [(OFFSET_S, 0.002), (0.0, 0.0005)] {
+        let (sim, mut config) = flight(1, offset, true, Scenario::Random);
+        config.time_offset.estimate = true;
+        let estimated = estimated_offset(&run_from_rest(&sim, &config));
+        println!("noise-free random flight, true offset {:.1} ms: estimated {:.2} ms", offset * 1e3, estimated * 1e3);
+        assert!((estimated - offset).abs() < tolerance, "estimated {estimated} s for {offset} s");
+    }
+}
+
+#[test]
+fn estimating_the_offset_does_not_cost_drift() {
+    for seed in 1..=2 {
+        let mut drift = Vec::new();
+        for (offset, estimate) in [(0.0, false), (0.0, true), (OFFSET_S, false), (OFFSET_S, true)] {
+            let (sim, mut config) = flight(seed, offset, false, Scenario::Mission);
+            config.time_offset.estimate = estimate;
+            let out = run_from_rest(&sim, &config);
+            drift.push(final_drift_percent(&out, &sim.ground_truth));
+            println!(
+                "mission seed {seed}, offset {:.0} ms, estimated: {estimate}: final drift {:.3} %, offset {:.1} ms",
+                offset * 1e3,
+                drift.last().unwrap(),
+                estimated_offset(&out) * 1e3
+            );
+        }
+        // Within 0.1 percentage points: the runs differ in every association after the
+        // first scans, which moves the drift of a 28 m flight by a few centimetres.
+        assert!(drift[1] <= drift[0] + 0.1, "seed {seed}: estimating with no offset: {drift:?}");
+        assert!(drift[3] <= drift[2] + 0.1, "seed {seed}: estimating a 30 ms offset: {drift:?}");
+    }
+}
