@@ -99,7 +99,7 @@ fn dense_config() -> SimConfig {
 }
 
 fn describe(name: &str, est: &mut RioEstimator, scan: Option<&RadarScan>) {
-    let n = est.filter().covariance().dim();
+    let n = est.filter().state().dim();
     let points = scan.map_or(String::new(), |s| format!(", scan of {} points", s.points.len()));
     eprintln!(
         "{name}: state dim {n}, {} landmarks{points}",

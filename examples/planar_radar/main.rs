@@ -67,7 +67,7 @@ fn main() -> Outcome<()> {
     println!("  (the last for reference: rio's Doppler stage, per point, on the scans with their elevations)");
     print_planar_stage(&planar, &sim);
     print_doppler_stage(&doppler);
-    planar.estimator.filter().covariance().check()?;
+    planar.estimator.covariance().check()?;
     Ok(())
 }
 

@@ -23,16 +23,19 @@ fn pseudo(i: usize, j: usize) -> f64 {
 
 fn rio_sized(landmarks: usize) -> Setup {
     let mut f = Filter::new();
-    let p = f.add_block("p", Vector3::zeros(), &[0.1; 3]).unwrap();
-    let q = f.add_block("q", UnitQuaternion::identity(), &[0.1; 3]).unwrap();
-    let v = f.add_block("v", Vector3::zeros(), &[0.1; 3]).unwrap();
-    let ba = f.add_block("ba", Vector3::zeros(), &[0.1; 3]).unwrap();
-    let bg = f.add_block("bg", Vector3::zeros(), &[0.1; 3]).unwrap();
-    let tp = f.add_block("t_IR", Vector3::zeros(), &[0.1; 3]).unwrap();
-    let tq = f.add_block("q_IR", UnitQuaternion::identity(), &[0.1; 3]).unwrap();
-    let n = f.state().dim();
-    let phi = Mat::from_fn(n, n, |i, j| if i == j { 1.0 } else { pseudo(i, j) });
-    f.covariance().propagate(&(0..n).collect::<Vec<_>>(), phi.as_ref(), Mat::<f64>::identity(n, n).as_ref()).unwrap();
+    let p = f.add_parameter("p", Vector3::zeros()).unwrap();
+    let q = f.add_parameter("q", UnitQuaternion::identity()).unwrap();
+    let v = f.add_parameter("v", Vector3::zeros()).unwrap();
+    let ba = f.add_parameter("ba", Vector3::zeros()).unwrap();
+    let bg = f.add_parameter("bg", Vector3::zeros()).unwrap();
+    let tp = f.add_parameter("t_IR", Vector3::zeros()).unwrap();
+    let tq = f.add_parameter("q_IR", UnitQuaternion::identity()).unwrap();
+    // A dense prior, Φ Φᵀ + I: every block correlated with every other.
+    let n = 21;
+    let phi = DMatrix::from_fn(n, n, |i, j| if i == j { 1.0 } else { pseudo(i, j) });
+    let prior = &phi * phi.transpose() + DMatrix::identity(n, n);
+    let blocks = [p.any(), q.any(), v.any(), ba.any(), bg.any(), tp.any(), tq.any()];
+    f.start_estimating_jointly(&blocks, &prior).unwrap();
     let mut fifo = CloneFifo::new("clone", &[p.any(), q.any()], 7);
     for i in 0..7 {
         fifo.push(&mut f, Time::from_nanos(i)).unwrap();
@@ -61,14 +64,14 @@ fn bench_propagation(c: &mut Criterion) {
         let index: Vec<usize> = (0..k).collect();
         let _ = &s.imu;
         g.bench_with_input(BenchmarkId::new("sparse_deferred", n), &n, |b, _| {
-            let mut f = s.filter.clone();
-            b.iter(|| f.covariance().propagate(black_box(&index), phi_k.as_ref(), q_k.as_ref()).unwrap());
+            let mut cov = s.filter.clone().covariance().to_owned();
+            b.iter(|| cov.propagate(black_box(&index), phi_k.as_ref(), q_k.as_ref()).unwrap());
         });
         g.bench_with_input(BenchmarkId::new("sparse_with_flush", n), &n, |b, _| {
-            let mut f = s.filter.clone();
+            let mut cov = s.filter.clone().covariance().to_owned();
             b.iter(|| {
-                f.covariance().propagate(black_box(&index), phi_k.as_ref(), q_k.as_ref()).unwrap();
-                f.covariance().flush();
+                cov.propagate(black_box(&index), phi_k.as_ref(), q_k.as_ref()).unwrap();
+                cov.flush();
             });
         });
         g.bench_with_input(BenchmarkId::new("dense", n), &n, |b, _| {

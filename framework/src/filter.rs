@@ -1,6 +1,6 @@
 //! The filter: a [`State`] and its [`Covariance`], changed only together.
 
-use crate::covariance::{Covariance, UpdateForm, UpdateScratch};
+use crate::covariance::{Covariance, CovarianceView, UpdateForm, UpdateScratch};
 use crate::error::{FilterError, Result};
 use crate::gating::{Gating, UpdateReport};
 use crate::manifold::Manifold;
@@ -102,8 +102,16 @@ impl Filter {
         &mut self.state
     }
 
-    /// The covariance (deferred propagation is applied on access to the full matrix).
-    pub fn covariance(&mut self) -> &mut Covariance {
+    /// The covariance, read-only, with every deferred propagation applied. It changes only
+    /// through the filter's operations, so the state's layout and P cannot drift apart.
+    pub fn covariance(&mut self) -> CovarianceView<'_> {
+        self.cov.flush();
+        CovarianceView::new(&self.cov)
+    }
+
+    /// The covariance itself, for the crate's own tooling (proptest strategies).
+    #[cfg(feature = "proptest")]
+    pub(crate) fn covariance_mut(&mut self) -> &mut Covariance {
         &mut self.cov
     }
 

@@ -32,7 +32,7 @@ pub mod unobservable;
 pub mod strategies;
 
 pub use clone_fifo::{CloneEntry, CloneFifo};
-pub use covariance::{Covariance, UpdateForm};
+pub use covariance::{Covariance, CovarianceView, UpdateForm};
 pub use error::{FilterError, Result};
 pub use filter::{Filter, FilterOptions};
 pub use gating::{Gating, GroupVerdict, UpdateReport};

@@ -185,7 +185,7 @@ fn densify(f: &mut Filter, seed: u64) {
     let phi = Mat::from_fn(n, n, |i, j| if i == j { 1.0 } else { 0.0 } + 0.1 * rng.uniform());
     let q = Mat::from_fn(n, n, |i, j| if i == j { 1e-3 } else { 0.0 });
     let index: Vec<usize> = (0..n).collect();
-    f.covariance().propagate(&index, phi.as_ref(), q.as_ref()).expect("square transition");
+    f.covariance_mut().propagate(&index, phi.as_ref(), q.as_ref()).expect("square transition");
 }
 
 /// A tiny deterministic generator (SplitMix64) for values that need no shrinking.

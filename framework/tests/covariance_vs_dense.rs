@@ -34,14 +34,9 @@ fn subset(f: &Filter, mask: u64) -> (Vec<eskf::AnyBlockId>, Vec<usize>) {
 }
 
 fn with_options(mut rf: RandomFilter, form: UpdateForm) -> Filter {
-    // Rebuild with the options under test but the same layout and covariance.
-    let opts = FilterOptions { update_form: form, reset_jacobian: false };
-    let mut f = Filter::with_options(opts);
-    std::mem::swap(f.state_mut(), rf.filter.state_mut());
-    let p = rf.filter.covariance().matrix().to_owned();
-    let n = p.nrows();
-    f.covariance().augment(&[], Mat::<f64>::zeros(n, 0).as_ref(), Some(p.as_ref())).unwrap();
-    f
+    // The options under test on the same layout and covariance.
+    *rf.filter.options_mut() = FilterOptions { update_form: form, reset_jacobian: false };
+    rf.filter
 }
 
 fn random_matrix(rows: usize, cols: usize, seed: &[f64]) -> DMatrix<f64> {
@@ -82,6 +77,7 @@ proptest! {
         let n = f.state().dim();
         let k = index.len();
         let mut reference = p_of(&mut f);
+        let mut cov = f.covariance().to_owned();
         for s in 0..steps {
             let phi = DMatrix::identity(k, k) + random_matrix(k, k, &seed) * (0.3 + s as f64 * 0.1);
             let a = random_matrix(k, k, &seed);
@@ -90,9 +86,9 @@ proptest! {
             reference = dense::propagate(&reference, &big_phi, &big_q);
             let fphi = Mat::from_fn(k, k, |i, j| phi[(i, j)]);
             let fq = Mat::from_fn(k, k, |i, j| q[(i, j)]);
-            f.covariance().propagate(&index, fphi.as_ref(), fq.as_ref()).unwrap();
+            cov.propagate(&index, fphi.as_ref(), fq.as_ref()).unwrap();
         }
-        let got = p_of(&mut f);
+        let got = dense::to_nalgebra(cov.matrix());
         prop_assert!(dense::max_abs_diff(&got, &reference) < TOL * reference.abs().max().max(1.0), "diff {}", dense::max_abs_diff(&got, &reference));
     }
 

@@ -43,15 +43,15 @@ fn parameters_can_be_switched_in_and_out_of_the_error_state() {
 #[test]
 fn clone_fifo_copies_cross_covariances_and_marginalises_the_oldest() {
     let mut f = Filter::new();
-    let p = f.add_block("position", Vector3::zeros(), &[1.0; 3]).unwrap();
-    let q = f.add_block("orientation", UnitQuaternion::identity(), &[0.1; 3]).unwrap();
-    let _calibration = f.add_block("calibration", Vector3::zeros(), &[0.2; 3]).unwrap();
-    // Correlate position and calibration with a full-state transition.
-    let n = f.state().dim();
-    let mut phi = faer::Mat::<f64>::identity(n, n);
-    phi[(0, 6)] = 0.5;
-    let index: Vec<usize> = (0..n).collect();
-    f.covariance().propagate(&index, phi.as_ref(), faer::Mat::<f64>::zeros(n, n).as_ref()).unwrap();
+    let p = f.add_parameter("position", Vector3::zeros()).unwrap();
+    let q = f.add_parameter("orientation", UnitQuaternion::identity()).unwrap();
+    let calibration = f.add_parameter("calibration", Vector3::zeros()).unwrap();
+    // Position and calibration correlated.
+    let mut prior = DMatrix::<f64>::identity(9, 9);
+    prior.view_mut((3, 3), (3, 3)).fill_diagonal(0.01);
+    prior.view_mut((6, 6), (3, 3)).fill_diagonal(0.04);
+    (prior[(0, 6)], prior[(6, 0)]) = (0.1, 0.1);
+    f.start_estimating_jointly(&[p.any(), q.any(), calibration.any()], &prior).unwrap();
 
     let mut fifo = CloneFifo::new("pose", &[p.any(), q.any()], 3);
     for i in 0..5 {

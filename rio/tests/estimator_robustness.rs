@@ -73,7 +73,7 @@ fn assert_finite_state(s: &ImuState, at: Time) {
 }
 
 fn assert_healthy_covariance(est: &mut RioEstimator, at: Time) {
-    let diag = est.filter().covariance().diagonal();
+    let diag = est.covariance().diagonal();
     if let Some(i) = diag.iter().position(|v| !v.is_finite() || *v < 0.0) {
         panic!("covariance diagonal entry {i} is {} at {at}", diag[i]);
     }
@@ -119,7 +119,7 @@ fn drive(sim: &Simulation, records: &[Record]) -> Outcome {
     let last = sim.ground_truth.last().unwrap();
     assert_eq!(est.time(), last.t, "the estimator reached the end of the recording");
     let final_error = (est.imu_state().p - last.position).norm();
-    est.filter().covariance().check().expect("final covariance finite, symmetric, non-negative diagonal");
+    est.covariance().check().expect("final covariance finite, symmetric, non-negative diagonal");
     Outcome {
         reports,
         warnings: est.take_warnings(),

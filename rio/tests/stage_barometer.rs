@@ -46,7 +46,7 @@ fn at_rest(seconds: f64, height: impl Fn(f64) -> f64) -> (RioEstimator, Vec<(f64
 #[test]
 fn the_offset_takes_up_the_unknown_reference() {
     // The barometer says 3 m while the vehicle rests at 0: the height stays at 0.
-    let (mut est, heights, accepted, rejected) = at_rest(10.0, |_| 3.0);
+    let (est, heights, accepted, rejected) = at_rest(10.0, |_| 3.0);
     let worst = heights.iter().map(|(_, z)| z.abs()).fold(0.0, f64::max);
     assert!(worst < 1e-6, "height moved {worst} m");
     assert_eq!(rejected, 0);
@@ -72,7 +72,7 @@ fn a_lasting_change_re_anchors_the_offset() {
     // At 4 s the pressure changes for good (a door closed): 6 m. After reset_after_s of
     // rejections the offset is anchored afresh and the updates resume.
     let step = |t: f64| if t >= 4.0 { 6.0 } else { 0.0 };
-    let (mut est, heights, _, rejected) = at_rest(12.0, step);
+    let (est, heights, _, rejected) = at_rest(12.0, step);
     let after: Vec<_> = heights.iter().filter(|(t, _)| *t > 8.0).collect();
     assert!(after.iter().all(|(_, z)| z.abs() < 0.1), "{after:?}");
     // 2 s of rejected 0.22 s windows, then the new anchor.

@@ -82,6 +82,10 @@ impl Covariance {
     /// non-negative diagonal. (A full eigenvalue test is `min_eigenvalue`.)
     pub fn check(&mut self) -> Result<()> {
         self.flush();
+        self.check_flushed()
+    }
+
+    fn check_flushed(&self) -> Result<()> {
         let n = self.dim();
         let scale = (0..n).map(|i| self.p[(i, i)].abs()).fold(0.0, f64::max).max(1e-300);
         for j in 0..n {
@@ -104,6 +108,10 @@ impl Covariance {
     /// Smallest eigenvalue of P (O(n³); for tests and diagnostics).
     pub fn min_eigenvalue(&mut self) -> f64 {
         self.flush();
+        self.min_eigenvalue_flushed()
+    }
+
+    fn min_eigenvalue_flushed(&self) -> f64 {
         if self.dim() == 0 {
             return 0.0;
         }
@@ -142,5 +150,68 @@ impl Covariance {
             }
         }
         self.p.truncate(n - d, n - d);
+    }
+}
+
+/// A filter's covariance, read-only and up to date (every deferred propagation applied):
+/// what [`Filter::covariance`](crate::Filter::covariance) returns. The filter's P changes
+/// only through the filter's own operations, which change the state and its layout with
+/// it; [`CovarianceView::to_owned`] gives a standalone copy to experiment on.
+///
+/// ```compile_fail
+/// // The filter's covariance cannot be changed behind its state's back:
+/// let mut f = eskf::Filter::new();
+/// let p: &mut eskf::Covariance = f.covariance();
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct CovarianceView<'a> {
+    cov: &'a Covariance,
+}
+
+impl<'a> CovarianceView<'a> {
+    /// `cov` with nothing deferred.
+    pub(crate) fn new(cov: &'a Covariance) -> Self {
+        debug_assert!(cov.pending.is_none(), "a view is of a flushed covariance");
+        CovarianceView { cov }
+    }
+
+    /// Dimension n of the (square) matrix.
+    pub fn dim(&self) -> usize {
+        self.cov.dim()
+    }
+
+    /// The full matrix.
+    pub fn matrix(&self) -> faer::MatRef<'a, f64> {
+        self.cov.p.as_ref()
+    }
+
+    /// One entry.
+    pub fn get(&self, row: usize, col: usize) -> f64 {
+        self.cov.p[(row, col)]
+    }
+
+    /// The diagonal.
+    pub fn diagonal(&self) -> Vec<f64> {
+        self.cov.diagonal()
+    }
+
+    /// The sub-matrix `P[rows, cols]` for index lists.
+    pub fn select(&self, rows: &[usize], cols: &[usize]) -> Mat<f64> {
+        Mat::from_fn(rows.len(), cols.len(), |i, j| self.cov.p[(rows[i], cols[j])])
+    }
+
+    /// [`Covariance::check`].
+    pub fn check(&self) -> Result<()> {
+        self.cov.check_flushed()
+    }
+
+    /// [`Covariance::min_eigenvalue`].
+    pub fn min_eigenvalue(&self) -> f64 {
+        self.cov.min_eigenvalue_flushed()
+    }
+
+    /// A standalone copy, no longer the filter's.
+    pub fn to_owned(&self) -> Covariance {
+        self.cov.clone()
     }
 }

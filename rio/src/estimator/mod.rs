@@ -182,9 +182,25 @@ impl RioEstimator {
         Some((Vector3::from_column_slice(&t), Vector3::from_column_slice(&r)))
     }
 
-    /// The filter, for inspection (layout, covariance).
-    pub fn filter(&mut self) -> &mut Filter {
-        &mut self.filter
+    /// The filter, read-only: its state and layout. The estimator alone changes it.
+    ///
+    /// ```compile_fail
+    /// fn misuse(est: &mut rio::RioEstimator) {
+    ///     let _: &mut eskf::Filter = est.filter(); // no mutable access to the filter
+    /// }
+    /// ```
+    pub fn filter(&self) -> &Filter {
+        &self.filter
+    }
+
+    /// The filter's covariance, read-only and up to date.
+    pub fn covariance(&mut self) -> eskf::CovarianceView<'_> {
+        self.filter.covariance()
+    }
+
+    /// The covariance of `blocks` (in the order given, cross terms included).
+    pub fn covariance_of(&mut self, blocks: &[eskf::AnyBlockId]) -> Result<nalgebra::DMatrix<f64>> {
+        self.filter.covariance_of(blocks)
     }
 
     /// The radar time offset `δt`, s: a scan stamped `t` was measured at `t + δt`.
