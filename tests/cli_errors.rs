@@ -62,3 +62,27 @@ fn simulate_needs_out() {
     let o = rio(&["simulate"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// A recording the filter cannot start on (its IMU never rests) is the user's to fix: exit 2,
+/// with the rest detector's reason and the way out.
+#[test]
+fn a_recording_without_rest_is_exit_2() {
+    let dir = std::env::temp_dir().join(format!("rio-no-rest-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut imu = String::from("t,ax,ay,az,wx,wy,wz\n");
+    for k in 0..800 {
+        let t = 1.0 + k as f64 * 0.005;
+        // Shaken hard and turning all along: no second of it is still.
+        imu.push_str(&format!("{t:.3},{:.3},0.0,9.81,0.0,0.0,{:.3}\n", 3.0 * (7.0 * t).sin(), 1.0 + (3.0 * t).cos()));
+    }
+    std::fs::write(dir.join("imu.csv"), imu).unwrap();
+    std::fs::write(dir.join("radar.csv"), "t,x,y,z,doppler\n2.0,3.0,0.5,0.2,-0.1\n").unwrap();
+    let calibration = "[radar_in_imu]\ntranslation = [0.0, 0.0, 0.0]\nrotation_xyzw = [0.0, 0.0, 0.0, 1.0]\n";
+    std::fs::write(dir.join("calibration.toml"), calibration).unwrap();
+    let o = rio(&["run", dir.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot start the filter") && err.contains("--start ground-truth"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

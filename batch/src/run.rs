@@ -33,11 +33,33 @@ pub enum Start {
 /// inside any rest of this length, whatever the vibration.
 pub const REST_SEARCH_S: f64 = 2.0;
 
-fn initial_state(records: &[Record], start: Start, filter_noise: &ImuNoise) -> eskf::Result<(ImuInit, ImuSample)> {
+/// Why a run failed. [`RunError::is_bad_input`] tells the recording's fault from the
+/// estimator's.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The recording holds no IMU sample.
+    #[error("the recording has no IMU samples")]
+    NoImu,
+    /// The filter cannot start from the recording's beginning (no rest period found).
+    #[error("cannot start the filter: {0}")]
+    Start(#[from] sensors::imu::InitError),
+    /// The estimator failed while running.
+    #[error("estimator: {0}")]
+    Estimator(#[from] eskf::FilterError),
+}
+
+impl RunError {
+    /// The recording cannot be run as it is (a user's to fix), rather than the estimator failing.
+    pub fn is_bad_input(&self) -> bool {
+        matches!(self, RunError::NoImu | RunError::Start(_))
+    }
+}
+
+fn initial_state(records: &[Record], start: Start, filter_noise: &ImuNoise) -> Result<(ImuInit, ImuSample), RunError> {
     let imu: Vec<ImuSample> =
         records.iter().filter_map(|r| if let Record::Imu(s) = r { Some(*s) } else { None }).collect();
     let Some(first) = imu.first().copied() else {
-        return Err(eskf::FilterError::model("run", "the recording has no IMU samples"));
+        return Err(RunError::NoImu);
     };
     match start {
         Start::Pose(pose) => {
@@ -50,8 +72,7 @@ fn initial_state(records: &[Record], start: Start, filter_noise: &ImuNoise) -> e
             };
             Ok((init_from_state(first.t, state, &InitSigmas::default()), first))
         }
-        Start::Rest { reference } => start_from_rest(&imu, filter_noise, reference)
-            .map_err(|e| eskf::FilterError::model("initialisation", e.to_string())),
+        Start::Rest { reference } => Ok(start_from_rest(&imu, filter_noise, reference)?),
     }
 }
 
@@ -109,7 +130,12 @@ pub struct RunOutput {
 
 /// Runs the estimator over `records` (time-ordered), starting at `start`, with the
 /// initial extrinsics `extrinsics`.
-pub fn run(records: &[Record], config: &RioConfig, extrinsics: &Extrinsics, start: Start) -> eskf::Result<RunOutput> {
+pub fn run(
+    records: &[Record],
+    config: &RioConfig,
+    extrinsics: &Extrinsics,
+    start: Start,
+) -> Result<RunOutput, RunError> {
     run_with_progress(records, config, extrinsics, start, &mut |_| {})
 }
 
@@ -123,7 +149,7 @@ pub fn run_with_progress(
     extrinsics: &Extrinsics,
     start: Start,
     progress: &mut dyn FnMut(usize),
-) -> eskf::Result<RunOutput> {
+) -> Result<RunOutput, RunError> {
     run_with_hooks(records, config, extrinsics, start, progress, &mut |_| {})
 }
 
@@ -136,7 +162,7 @@ pub fn run_with_hooks(
     start: Start,
     progress: &mut dyn FnMut(usize),
     on_estimate: &mut dyn FnMut(&Estimate),
-) -> eskf::Result<RunOutput> {
+) -> Result<RunOutput, RunError> {
     let began = Instant::now();
     let (init, first_imu) = initial_state(records, start, &config.imu)?;
     // The same streaming interface a flight stack uses (rio::online); with the default
@@ -227,4 +253,32 @@ pub fn position_errors(estimates: &[Estimate], truth: &[StampedPose]) -> Vec<(Ti
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn errors_say_whose_fault_they_are() {
+        let config = RioConfig::default();
+        let start = Start::Rest { reference: None };
+        let err = run(&[], &config, &Extrinsics::identity(), start).err().expect("no IMU, no run");
+        assert!(matches!(err, RunError::NoImu) && err.is_bad_input(), "{err}");
+        let moving: Vec<Record> = (0..400)
+            .map(|k| {
+                let t = Time::from_nanos(1_000_000_000 + k * 5_000_000);
+                let s = k as f64 * 0.005;
+                Record::Imu(ImuSample {
+                    t,
+                    accel: Vector3::new(3.0 * (7.0 * s).sin(), 0.0, 9.81),
+                    gyro: Vector3::new(0.0, 0.0, 1.0 + (3.0 * s).cos()),
+                })
+            })
+            .collect();
+        let err = run(&moving, &config, &Extrinsics::identity(), start).err().expect("no rest, no start");
+        assert!(matches!(err, RunError::Start(_)) && err.is_bad_input(), "{err}");
+        let failed = RunError::Estimator(eskf::FilterError::NonFinite("a covariance entry".into()));
+        assert!(!failed.is_bad_input());
+    }
 }

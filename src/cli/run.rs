@@ -102,11 +102,9 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
         },
     );
     bar.finish_and_clear();
-    let out = result.map_err(|e| match &e {
-        eskf::FilterError::Model { model, .. } if model == "initialisation" || model == "run" => {
-            CliError::input(format!("{where_}: cannot start the filter: {e} (try --start ground-truth)"))
-        }
-        _ => CliError::internal(format!("estimator: {e}")),
+    let out = result.map_err(|e| match e.is_bad_input() {
+        true => CliError::input(format!("{where_}: {e} (try --start ground-truth)")),
+        false => CliError::internal(e),
     })?;
 
     let duration_s = match (input.records.first(), input.records.last()) {
