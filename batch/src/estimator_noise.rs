@@ -88,7 +88,7 @@ mod tests {
         let sim = SimConfig::default();
         let c = EstimatorNoise::Matched.apply(&sim, RioConfig::default());
         assert_eq!(c.imu, sim.imu.noise);
-        assert_eq!(c.radar.range_sigma, sim.radar.range_sigma_m);
+        assert_eq!(c.radar.range_sigma_m, sim.radar.range_sigma_m);
         let mut base = RioConfig::default();
         base.doppler_unwrap.unambiguous_velocity = Some(4.0);
         for noise in [EstimatorNoise::Defaults, EstimatorNoise::Matched] {

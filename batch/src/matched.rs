@@ -22,10 +22,10 @@ pub fn matched_estimator_config(sim: &SimConfig, base: RioConfig) -> RioConfig {
     }
     if !(sim.noise_free || sim.radar.noise_free) {
         let radar = &sim.radar;
-        config.radar.range_sigma = radar.range_sigma_m;
+        config.radar.range_sigma_m = radar.range_sigma_m;
         config.radar.azimuth_sigma_deg = radar.azimuth_sigma_deg;
         config.radar.elevation_sigma_deg = radar.elevation_sigma_deg;
-        config.radar.doppler_sigma = radar.doppler_sigma_m_s;
+        config.radar.doppler_sigma_m_s = radar.doppler_sigma_m_s;
     }
     config.doppler_unwrap.unambiguous_velocity = Some(sim.radar.max_unambiguous_velocity_m_s);
     config
@@ -40,7 +40,7 @@ mod tests {
         let sim = SimConfig::default();
         let c = matched_estimator_config(&sim, RioConfig::default());
         assert_eq!(c.imu, sim.imu.noise);
-        assert_eq!(c.radar.doppler_sigma, sim.radar.doppler_sigma_m_s);
+        assert_eq!(c.radar.doppler_sigma_m_s, sim.radar.doppler_sigma_m_s);
         assert_eq!(c.radar.elevation_sigma_deg, sim.radar.elevation_sigma_deg);
         assert_eq!(c.doppler_unwrap.unambiguous_velocity, Some(sim.radar.max_unambiguous_velocity_m_s));
         let quiet = SimConfig { noise_free: true, ..SimConfig::default() };

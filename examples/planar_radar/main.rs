@@ -90,8 +90,8 @@ fn print_header(sim: &Simulation, scans: usize) {
 /// overconfident in it (velocity RMSE 0.48 m/s instead of 0.27 on this flight, measured).
 fn estimator_config() -> RioConfig {
     let mut config = RioConfig { preprocess: radar::point_filter(), ..RioConfig::default() };
-    config.radar.doppler_sigma = radar::DOPPLER_SIGMA;
-    config.calibration.translation_sigma = 0.02;
+    config.radar.doppler_sigma_m_s = radar::DOPPLER_SIGMA;
+    config.calibration.translation_sigma_m = 0.02;
     config.calibration.rotation_sigma_deg = 2.0;
     config
 }

@@ -33,7 +33,7 @@ impl PlanarDopplerConfig {
     /// The radar's Doppler σ and gate from `config`, and the beam's half width (rad).
     pub fn from_config(config: &RioConfig, max_elevation: f64) -> Self {
         PlanarDopplerConfig {
-            doppler_sigma: config.radar.doppler_sigma,
+            doppler_sigma: config.radar.doppler_sigma_m_s,
             max_elevation,
             gate_probability: config.gating.doppler,
         }

@@ -26,7 +26,7 @@ fn converges_from_40_cm_and_20_degrees_off(noise: EstimatorNoise) {
             rotation: UnitQuaternion::from_euler_angles(off, off, off) * truth.rotation,
         };
         let mut config = noise.apply(&sim.config, RioConfig::default());
-        config.calibration.translation_sigma = 0.4;
+        config.calibration.translation_sigma_m = 0.4;
         config.calibration.rotation_sigma_deg = 20.0;
         let begin = Start::Rest { reference: Some(sim.ground_truth[0]) };
         let out = run(&sim.records(), &config, &start, begin).unwrap();

@@ -25,7 +25,7 @@ fn after_a_phantom_step(reset_after: usize) -> (f64, Vec<String>) {
         .expect("an IMU sample after 20 s");
     sample.accel.x += 100.0;
     let mut config = EstimatorNoise::Defaults.apply(&sim.config, RioConfig::default());
-    config.gating.doppler_reset_after = reset_after;
+    config.updates.doppler_reset_after_scans = reset_after;
     let out = run(&records, &config, &sim.extrinsics, Start::Rest { reference: sim.ground_truth.first().copied() })
         .expect("the run succeeds");
     let worst = position_errors(&out.estimates, &sim.ground_truth)

@@ -95,7 +95,7 @@ fn exact_radar() -> RioConfig {
     let mut config = RioConfig::default();
     config.radar.azimuth_sigma_deg = 0.0;
     config.radar.elevation_sigma_deg = 0.0;
-    config.radar.doppler_sigma = 0.005;
+    config.radar.doppler_sigma_m_s = 0.005;
     config
 }
 

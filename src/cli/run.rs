@@ -193,7 +193,12 @@ fn mavlink_line(bridge: &Bridge<UdpSink>, args: &MavlinkArgs) -> String {
 pub(super) fn load_config(path: &Path) -> CliResult<RioConfig> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| CliError::input(format!("{}: cannot read the estimator config: {e}", path.display())))?;
-    RioConfig::from_toml(&text).map_err(|e| CliError::input(format!("{}: {e}", path.display())))
+    let (config, renamed) =
+        RioConfig::from_toml(&text).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+    for key in renamed {
+        eprintln!("rio: warning: {}: {key}", path.display());
+    }
+    Ok(config)
 }
 
 fn load_calibration(args: &RunArgs) -> CliResult<Option<Extrinsics>> {

@@ -139,7 +139,7 @@ fn write_learnt_noise(t: &mut String, out: &RunOutput, radar: &RadarNoiseConfig)
         return Ok(());
     };
     writeln!(t, "  radar noise learnt from the scans (configured)")?;
-    writeln!(t, "    Doppler sigma          {sigma:>8.3} m/s ({:.3})", radar.doppler_sigma)?;
+    writeln!(t, "    Doppler sigma          {sigma:>8.3} m/s ({:.3})", radar.doppler_sigma_m_s)?;
     writeln!(
         t,
         "    angular noise          {scale:>8.2} x   (azimuth {:.1} deg, elevation {:.1} deg; configured {:.1}, {:.1})",

@@ -54,7 +54,7 @@ impl CalibrationOffset {
     /// the convergence test sets it), never tightened below the configured σ.
     pub fn loosen_prior(&self, mut config: RioConfig) -> RioConfig {
         let c = &mut config.calibration;
-        c.translation_sigma = c.translation_sigma.max(self.translation_m);
+        c.translation_sigma_m = c.translation_sigma_m.max(self.translation_m);
         c.rotation_sigma_deg = c.rotation_sigma_deg.max(self.rotation_deg);
         config
     }
@@ -95,12 +95,12 @@ mod tests {
     #[test]
     fn the_prior_is_loosened_never_tightened() {
         let loose = CalibrationOffset::new(0.4, 20.0).unwrap().loosen_prior(RioConfig::default());
-        assert_eq!((loose.calibration.translation_sigma, loose.calibration.rotation_sigma_deg), (0.4, 20.0));
+        assert_eq!((loose.calibration.translation_sigma_m, loose.calibration.rotation_sigma_deg), (0.4, 20.0));
         let d = RioConfig::default().calibration;
         let small = CalibrationOffset::new(0.0, 0.0).unwrap().loosen_prior(RioConfig::default());
         assert_eq!(
-            (small.calibration.translation_sigma, small.calibration.rotation_sigma_deg),
-            (d.translation_sigma, d.rotation_sigma_deg)
+            (small.calibration.translation_sigma_m, small.calibration.rotation_sigma_deg),
+            (d.translation_sigma_m, d.rotation_sigma_deg)
         );
     }
 }

@@ -283,7 +283,7 @@ fn add_blocks(
     let imu = ImuBlocks::add_to(filter, init)?;
     let calibration = if config.calibration.estimate {
         Calibration::Estimated {
-            translation_sigma: config.calibration.translation_sigma,
+            translation_sigma: config.calibration.translation_sigma_m,
             rotation_sigma: config.calibration.rotation_sigma_deg.to_radians(),
         }
     } else {

@@ -50,8 +50,8 @@ impl DopplerStageConfig {
             unwrap: config.doppler_unwrap.clone(),
             ransac: config.ransac.clone(),
             gate_probability: config.gating.doppler,
-            reset_after: config.gating.doppler_reset_after,
-            merge_within: config.trails.merge_within,
+            reset_after: config.updates.doppler_reset_after_scans,
+            merge_within: config.association.merge_within,
         }
     }
 }
@@ -63,13 +63,13 @@ pub struct DopplerStage {
     config: DopplerStageConfig,
     /// The radar's noise as its Doppler residuals show it (doppler::noise_level).
     noise_level: DopplerNoiseLevel,
-    /// Scans in a row whose Doppler update failed its gate (`gating.doppler_reset_after`).
+    /// Scans in a row whose Doppler update failed its gate (`updates.doppler_reset_after_scans`).
     rejected_in_a_row: usize,
 }
 
 impl DopplerStage {
     pub fn new(config: DopplerStageConfig) -> Self {
-        let noise_level = DopplerNoiseLevel::new(config.radar.doppler_sigma, config.radar.typical_direction_term());
+        let noise_level = DopplerNoiseLevel::new(config.radar.doppler_sigma_m_s, config.radar.typical_direction_term());
         DopplerStage { config, noise_level, rejected_in_a_row: 0 }
     }
 
@@ -189,7 +189,7 @@ impl DopplerStage {
         let kappa = learnt.direction_scale();
         let working_kappa = kappa.max(1.0);
         EgoVelocityNoise {
-            doppler_sigma: learnt.doppler_variance().sqrt().max(self.config.radar.doppler_sigma),
+            doppler_sigma: learnt.doppler_variance().sqrt().max(self.config.radar.doppler_sigma_m_s),
             point_noise: self.config.radar.point_noise().with_angles_scaled(working_kappa.sqrt()),
             direction_scale: kappa / working_kappa,
             unmodelled_attenuation: learnt.unmodelled_direction_share(),
@@ -209,7 +209,7 @@ impl DopplerStage {
     ) -> Result<()> {
         match self.config.model {
             DopplerModel::PerPoint => {
-                let (gyro, sigma) = (ctx.imu_sample.gyro, self.config.radar.doppler_sigma);
+                let (gyro, sigma) = (ctx.imu_sample.gyro, self.config.radar.doppler_sigma_m_s);
                 let mut model = DopplerVelocity::new(&ctx.blocks.imu, ctx.blocks.extrinsics, gyro, inliers, sigma)?;
                 model.probability = self.config.gate_probability;
                 model.point_noise = Some(self.config.radar.point_noise());
@@ -221,7 +221,7 @@ impl DopplerStage {
     }
 
     /// The bias-compensated Doppler update (models::EgoVelocity), then the scan's
-    /// residuals into the noise level, then the reset rule of `gating.doppler_reset_after`.
+    /// residuals into the noise level, then the reset rule of `updates.doppler_reset_after_scans`.
     fn compensated_update(
         &mut self,
         ctx: &mut StageContext,

@@ -56,9 +56,9 @@ pub struct Matching {
 impl Matching {
     pub fn from_config(config: &RioConfig) -> Self {
         Matching {
-            gate: eskf::chi2::quantile_cached(config.trails.gate_probability, 3),
-            prediction_covariance: Matrix3::identity() * config.trails.prediction_sigma.powi(2),
-            ambiguity_margin: config.trails.ambiguity_margin,
+            gate: eskf::chi2::quantile_cached(config.association.gate_probability, 3),
+            prediction_covariance: Matrix3::identity() * config.association.prediction_sigma_m.powi(2),
+            ambiguity_margin: config.association.ambiguity_margin,
         }
     }
 }

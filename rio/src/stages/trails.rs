@@ -34,7 +34,7 @@ impl TrailStageConfig {
             matching: Matching::from_config(config),
             promote_after: config.trails.promote_after,
             gate_probability: config.gating.trail,
-            range_sigma: config.radar.range_sigma,
+            range_sigma: config.radar.range_sigma_m,
             point_noise: config.radar.point_noise(),
         }
     }

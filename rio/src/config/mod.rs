@@ -9,6 +9,10 @@ use crate::stages::{BarometerConfig, ZeroVelocityConfig};
 use sensors::imu::ImuNoise;
 use serde::{Deserialize, Serialize};
 
+mod renamed;
+
+pub use renamed::{BothNamesSet, RenamedKey};
+
 /// The whole configuration. Unknown keys are an error, so a typo is never silently ignored.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -22,6 +26,7 @@ pub struct RioConfig {
     pub ransac: RansacConfig,
     pub gating: GatingConfig,
     pub clones: CloneConfig,
+    pub association: AssociationConfig,
     pub trails: TrailConfig,
     pub landmarks: LandmarkConfig,
     pub calibration: CalibrationConfig,
@@ -43,6 +48,7 @@ impl Default for RioConfig {
             ransac: RansacConfig::default(),
             gating: GatingConfig::default(),
             clones: CloneConfig::default(),
+            association: AssociationConfig::default(),
             trails: TrailConfig::default(),
             landmarks: LandmarkConfig::default(),
             calibration: CalibrationConfig::default(),
@@ -54,6 +60,17 @@ impl Default for RioConfig {
             barometer: BarometerConfig::default(),
         }
     }
+}
+
+/// A configuration file that cannot be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// Not TOML, an unknown key or a value of the wrong type (the message names it).
+    #[error("{0}")]
+    Parse(#[from] toml::de::Error),
+    /// An old key and its new name both set.
+    #[error(transparent)]
+    BothNames(#[from] renamed::BothNamesSet),
 }
 
 /// IMU noise for a small drone in flight: the datasheet densities of a Pixhawk-class
@@ -73,9 +90,13 @@ pub fn drone_imu_noise() -> ImuNoise {
 }
 
 impl RioConfig {
-    /// Parses TOML; unknown keys and wrong types are errors naming the key.
-    pub fn from_toml(text: &str) -> Result<Self, String> {
-        toml::from_str(text).map_err(|e| e.to_string())
+    /// Parses TOML; unknown keys and wrong types are errors naming the key. Keys renamed
+    /// since the previous release are read under their new names ([`RenamedKey`], for the
+    /// caller to warn about).
+    pub fn from_toml(text: &str) -> Result<(Self, Vec<RenamedKey>), ConfigError> {
+        let mut table: toml::Table = toml::from_str(text)?;
+        let renamed = renamed::migrate(&mut table)?;
+        Ok((table.try_into()?, renamed))
     }
 
     pub fn to_toml(&self) -> String {
@@ -119,18 +140,23 @@ pub enum Ablation {
 #[serde(default, deny_unknown_fields)]
 pub struct RadarNoiseConfig {
     /// Range σ, m. Default 0.05.
-    pub range_sigma: f64,
+    pub range_sigma_m: f64,
     /// Azimuth σ, degrees. Default 1.5.
     pub azimuth_sigma_deg: f64,
     /// Elevation σ, degrees. Default 3.
     pub elevation_sigma_deg: f64,
     /// Doppler σ, m/s. Default 0.05.
-    pub doppler_sigma: f64,
+    pub doppler_sigma_m_s: f64,
 }
 
 impl Default for RadarNoiseConfig {
     fn default() -> Self {
-        RadarNoiseConfig { range_sigma: 0.05, azimuth_sigma_deg: 1.5, elevation_sigma_deg: 3.0, doppler_sigma: 0.05 }
+        RadarNoiseConfig {
+            range_sigma_m: 0.05,
+            azimuth_sigma_deg: 1.5,
+            elevation_sigma_deg: 3.0,
+            doppler_sigma_m_s: 0.05,
+        }
     }
 }
 
@@ -145,7 +171,7 @@ impl RadarNoiseConfig {
     /// The noise of a detection's position, for past trail points and landmark initialisation.
     pub fn point_noise(&self) -> PointNoise {
         PointNoise::Spherical(SphericalSigmas {
-            range: self.range_sigma,
+            range: self.range_sigma_m,
             azimuth: self.azimuth_sigma_deg.to_radians(),
             elevation: self.elevation_sigma_deg.to_radians(),
         })
@@ -162,19 +188,11 @@ pub struct GatingConfig {
     pub trail: f64,
     /// Per landmark observation. Default 0.99.
     pub landmark: f64,
-    /// After this many scans in a row whose (bias-compensated) Doppler update failed its
-    /// gate, the velocity is taken to have changed in a way the IMU model does not know (a
-    /// touchdown, a collision): its covariance is widened by the size of the innovation and
-    /// the scan's update is applied. Without it such a filter rejects every later scan that
-    /// would correct it. Only credible scans count (at least 6 RANSAC inliers, and at least
-    /// half of the scan's points): a burst of clutter is rejected on its own merits and
-    /// must not reset anything. Default 5 (a third of a second at 15 Hz); 0: never.
-    pub doppler_reset_after: usize,
 }
 
 impl Default for GatingConfig {
     fn default() -> Self {
-        GatingConfig { doppler: 0.99, trail: 0.99, landmark: 0.99, doppler_reset_after: 5 }
+        GatingConfig { doppler: 0.99, trail: 0.99, landmark: 0.99 }
     }
 }
 
@@ -191,38 +209,49 @@ impl Default for CloneConfig {
     }
 }
 
-/// How points are associated across scans (docs/rio.md, "Matching").
+/// How a scan's detections are matched to trails and landmarks (docs/rio.md, "Matching").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AssociationConfig {
+    /// Gate: chi-squared probability (3 DOF) of the Mahalanobis distance between a
+    /// predicted and a detected point, with both detections' noise and
+    /// `prediction_sigma_m`. Default 0.99.
+    pub gate_probability: f64,
+    /// Isotropic σ added for the uncertainty of the predicted pose, m. Default 0.05.
+    pub prediction_sigma_m: f64,
+    /// A match is dropped when a rival candidate is within this many squared Mahalanobis
+    /// units (no unit) of it. Default 12.
+    pub ambiguity_margin: f64,
+    /// Detections of one scan closer to each other than this, in squared Mahalanobis
+    /// units (no unit) of their configured noise, are one detection to the landmark and
+    /// trail stages (rio::matching::merge): a radar reporting several points per object
+    /// otherwise makes every match ambiguous. Default 2; 0 turns merging off.
+    pub merge_within: f64,
+}
+
+impl Default for AssociationConfig {
+    fn default() -> Self {
+        AssociationConfig {
+            gate_probability: 0.99,
+            prediction_sigma_m: 0.05,
+            ambiguity_margin: 12.0,
+            merge_within: 2.0,
+        }
+    }
+}
+
+/// Trails: points tracked across scans before they become landmarks.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrailConfig {
-    /// Association gate: chi-squared probability of the Mahalanobis distance between a
-    /// predicted and a detected point (3 DOF), with both detections' noise and
-    /// `prediction_sigma`. Default 0.99.
-    pub gate_probability: f64,
-    /// Isotropic σ added for the uncertainty of the predicted pose, m. Default 0.05.
-    pub prediction_sigma: f64,
-    /// A match is dropped when a rival candidate is within this many squared
-    /// Mahalanobis units of it (docs/rio.md, "Matching"). Default 12.
-    pub ambiguity_margin: f64,
-    /// Detections of one scan closer to each other than this, in squared Mahalanobis
-    /// units of their configured noise, are one detection to the landmark and trail
-    /// stages (rio::matching::merge): a radar reporting several points per object
-    /// otherwise makes every match ambiguous. Default 2; 0 turns merging off.
-    pub merge_within: f64,
-    /// A trail detected in this many consecutive scans becomes a persistent landmark.
-    /// Default 7 (the authors' code).
+    /// A trail detected in this many consecutive scans becomes a persistent landmark
+    /// (scans). Default 7 (the authors' code).
     pub promote_after: usize,
 }
 
 impl Default for TrailConfig {
     fn default() -> Self {
-        TrailConfig {
-            gate_probability: 0.99,
-            prediction_sigma: 0.05,
-            ambiguity_margin: 12.0,
-            merge_within: 2.0,
-            promote_after: 7,
-        }
+        TrailConfig { promote_after: 7 }
     }
 }
 
@@ -280,14 +309,14 @@ pub struct CalibrationConfig {
     /// Estimate `t_IR` and `R_IR` online. Default true.
     pub estimate: bool,
     /// Prior σ of the translation per axis, m. Default 0.05.
-    pub translation_sigma: f64,
+    pub translation_sigma_m: f64,
     /// Prior σ of the rotation per axis, degrees. Default 3.
     pub rotation_sigma_deg: f64,
 }
 
 impl Default for CalibrationConfig {
     fn default() -> Self {
-        CalibrationConfig { estimate: true, translation_sigma: 0.05, rotation_sigma_deg: 3.0 }
+        CalibrationConfig { estimate: true, translation_sigma_m: 0.05, rotation_sigma_deg: 3.0 }
     }
 }
 
@@ -338,20 +367,37 @@ pub struct ConsistencyConfig {
     pub observability_constrained: bool,
 }
 
-/// Which updates run (ablations).
+/// Which updates run (ablations), and how the Doppler update recovers.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct UpdateSwitches {
+    /// The Doppler update. Default true.
     pub doppler: bool,
+    /// Trail-distance updates. Default true.
     pub trails: bool,
+    /// Landmark-distance updates. Default true.
     pub landmarks: bool,
     /// How the Doppler velocities enter the filter. Default `bias-compensated`.
     pub doppler_model: DopplerModel,
+    /// After this many scans in a row whose (bias-compensated) Doppler update failed its
+    /// gate, the velocity is taken to have changed in a way the IMU model does not know (a
+    /// touchdown, a collision): its covariance is widened by the size of the innovation and
+    /// the scan's update is applied. Without it such a filter rejects every later scan that
+    /// would correct it. Only credible scans count (at least 6 RANSAC inliers, and at least
+    /// half of the scan's points): a burst of clutter is rejected on its own merits and
+    /// must not reset anything. Scans; default 5 (a third of a second at 15 Hz); 0: never.
+    pub doppler_reset_after_scans: usize,
 }
 
 impl Default for UpdateSwitches {
     fn default() -> Self {
-        UpdateSwitches { doppler: true, trails: true, landmarks: true, doppler_model: DopplerModel::BiasCompensated }
+        UpdateSwitches {
+            doppler: true,
+            trails: true,
+            landmarks: true,
+            doppler_model: DopplerModel::BiasCompensated,
+            doppler_reset_after_scans: 5,
+        }
     }
 }
 
@@ -384,5 +430,42 @@ pub struct OnlineConfig {
 impl Default for OnlineConfig {
     fn default() -> Self {
         OnlineConfig { max_scan_delay_s: 0.0, scan_budget_ms: None }
+    }
+}
+
+#[cfg(test)]
+mod renamed_tests {
+    use super::*;
+
+    #[test]
+    fn old_keys_load_under_their_new_names_with_a_warning() {
+        let old = "[trails]\ngate_probability = 0.95\nprediction_sigma = 0.1\npromote_after = 5\n\
+                   [radar]\ndoppler_sigma = 0.08\n[gating]\ndoppler_reset_after = 3\n";
+        let (config, renamed) = RioConfig::from_toml(old).unwrap();
+        assert_eq!(config.association.gate_probability, 0.95);
+        assert_eq!(config.association.prediction_sigma_m, 0.1);
+        assert_eq!(config.trails.promote_after, 5);
+        assert_eq!(config.radar.doppler_sigma_m_s, 0.08);
+        assert_eq!(config.updates.doppler_reset_after_scans, 3);
+        let names: Vec<String> = renamed.iter().map(|k| k.to_string()).collect();
+        assert_eq!(renamed.len(), 4, "{names:?}");
+        assert!(names[0].contains("`trails.gate_probability` is now `association.gate_probability`"), "{names:?}");
+    }
+
+    #[test]
+    fn both_names_or_an_unknown_key_are_errors_naming_them() {
+        let both = "[radar]\ndoppler_sigma = 0.08\ndoppler_sigma_m_s = 0.05\n";
+        let err = RioConfig::from_toml(both).unwrap_err().to_string();
+        assert!(err.contains("radar.doppler_sigma") && err.contains("radar.doppler_sigma_m_s"), "{err}");
+        let typo = "[association]\ngate_probabilty = 0.9\n";
+        let err = RioConfig::from_toml(typo).unwrap_err().to_string();
+        assert!(err.contains("gate_probabilty"), "{err}");
+    }
+
+    #[test]
+    fn the_defaults_round_trip_with_no_warning() {
+        let (config, renamed) = RioConfig::from_toml(&RioConfig::default().to_toml()).unwrap();
+        assert_eq!(config, RioConfig::default());
+        assert!(renamed.is_empty());
     }
 }
