@@ -1,4 +1,4 @@
-//! MAVLink 2 framing (https://mavlink.io/en/guide/serialization.html):
+//! MAVLink 2 framing (<https://mavlink.io/en/guide/serialization.html>):
 //!
 //! ```text
 //! 0xFD | len | incompat_flags | compat_flags | seq | sysid | compid | msgid (3 bytes, LE) | payload (len) | crc (2 bytes, LE)

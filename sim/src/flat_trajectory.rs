@@ -5,7 +5,7 @@
 //! axis is along the thrust direction a - g, and the body x axis is the yaw
 //! heading projected into the plane normal to it. Body rate and angular
 //! acceleration come from the analytic derivatives of that construction (see
-//! [`super::jet`]), so the IMU stream is exact for the pose stream.
+//! the `jet` module), so the IMU stream is exact for the pose stream.
 
 use super::jet::Jet3;
 use super::polynomial::{KnotState, SepticSegment};

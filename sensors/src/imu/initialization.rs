@@ -63,8 +63,8 @@ impl Default for RestInitConfig {
 /// - p = 0, v = 0.
 ///
 /// Covariance: orientation and accelerometer bias come from one linearised
-/// observation, mean f = R^T [0,0,g] + b_a + n with R = R_hat Exp(dtheta):
-/// y = [u]x dtheta + db_a + n, u = R_hat^T [0,0,g], Cov(n) = sample covariance / N
+/// observation, mean `f = R^T [0,0,g] + b_a + n` with `R = R_hat Exp(dtheta)`:
+/// `y = [u]x dtheta + db_a + n`, `u = R_hat^T [0,0,g]`, `Cov(n)` = sample covariance / N
 /// (floored). Fused with the priors (yaw_sigma on dtheta, accel_bias_sigma on b_a)
 /// in information form, it yields tight roll/pitch correlated with the horizontal
 /// bias, loose yaw, and a tight vertical bias. Gyro bias: per-axis sample
