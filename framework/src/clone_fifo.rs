@@ -21,6 +21,7 @@ pub struct CloneEntry {
     pub stamp: Time,
     /// A number that increases by one per clone taken in this FIFO; stable while the clone lives.
     pub seq: u64,
+    /// The copies, one per source, in the FIFO's source order.
     pub blocks: Vec<AnyBlockId>,
 }
 
@@ -53,22 +54,27 @@ impl CloneFifo {
         }
     }
 
+    /// The FIFO's name; its clones' blocks are named `name[seq].source`.
     pub fn name(&self) -> &str {
         &self.name
     }
 
+    /// The blocks each clone copies, in the order of [`CloneEntry::blocks`].
     pub fn sources(&self) -> &[AnyBlockId] {
         &self.sources
     }
 
+    /// The most clones held (at least 1).
     pub fn capacity(&self) -> usize {
         self.capacity
     }
 
+    /// Number of clones held.
     pub fn len(&self) -> usize {
         self.clones.len()
     }
 
+    /// True when no clone is held.
     pub fn is_empty(&self) -> bool {
         self.clones.is_empty()
     }
@@ -128,10 +134,12 @@ impl CloneFifo {
         self.clones.iter()
     }
 
+    /// The most recent clone.
     pub fn newest(&self) -> Option<&CloneEntry> {
         self.clones.back()
     }
 
+    /// The oldest clone, the next to be marginalised.
     pub fn oldest(&self) -> Option<&CloneEntry> {
         self.clones.front()
     }

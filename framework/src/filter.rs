@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 /// Filter-wide numerical choices.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FilterOptions {
+    /// How the covariance update is computed.
     pub update_form: UpdateForm,
     /// Apply the error-reset Jacobian of each block (SO(3): `I − ½[δθ]×`) after
     /// every update. Off reproduces filters that omit it (most RIO code does).
@@ -77,22 +78,27 @@ fn to_faer(m: &DMatrix<f64>) -> Mat<f64> {
 }
 
 impl Filter {
+    /// An empty filter with the default options.
     pub fn new() -> Self {
         Self::default()
     }
 
+    /// An empty filter with the given options.
     pub fn with_options(options: FilterOptions) -> Self {
         Filter { options, ..Self::default() }
     }
 
+    /// The filter's numerical options.
     pub fn options(&self) -> &FilterOptions {
         &self.options
     }
 
+    /// Mutable access to the options; a change applies from the next update.
     pub fn options_mut(&mut self) -> &mut FilterOptions {
         &mut self.options
     }
 
+    /// The nominal state: block values and the error-state layout.
     pub fn state(&self) -> &State {
         &self.state
     }

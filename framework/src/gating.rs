@@ -15,10 +15,16 @@ pub enum Gating {
     /// Apply every row.
     Off,
     /// One test on the whole measurement: all rows or none.
-    Whole { probability: f64 },
+    Whole {
+        /// Probability of the chi-squared quantile used as the threshold (e.g. 0.99).
+        probability: f64,
+    },
     /// One test per row group (see [`Linearization::groups`](crate::Linearization));
     /// the passing groups are then applied together.
-    PerGroup { probability: f64 },
+    PerGroup {
+        /// Probability of the chi-squared quantile used as each group's threshold (e.g. 0.99).
+        probability: f64,
+    },
 }
 
 impl Default for Gating {
@@ -42,10 +48,13 @@ impl Gating {
 pub struct GroupVerdict {
     /// First row of the group in the model's measurement vector.
     pub first_row: usize,
+    /// Number of rows in the group: the test's degrees of freedom.
     pub rows: usize,
     /// Squared Mahalanobis distance `r_gᵀ S_gg⁻¹ r_g` (NaN when gating is off).
     pub statistic: f64,
+    /// Chi-squared quantile of the gating probability with `rows` degrees of freedom.
     pub threshold: f64,
+    /// Whether the statistic is at most the threshold.
     pub accepted: bool,
 }
 
@@ -53,8 +62,11 @@ pub struct GroupVerdict {
 /// callers can log and count.
 #[derive(Clone, Debug, PartialEq)]
 pub struct UpdateReport {
+    /// The measurement model's name.
     pub model: String,
+    /// Rows of the measurement (m).
     pub rows: usize,
+    /// Rows of the accepted groups: those applied.
     pub accepted_rows: usize,
     /// One verdict per group tested (one for `Whole`, none for `Off`).
     pub groups: Vec<GroupVerdict>,
@@ -63,9 +75,11 @@ pub struct UpdateReport {
 }
 
 impl UpdateReport {
+    /// Number of groups that failed the test.
     pub fn rejected_groups(&self) -> usize {
         self.groups.iter().filter(|g| !g.accepted).count()
     }
+    /// Number of groups that passed the test.
     pub fn accepted_groups(&self) -> usize {
         self.groups.iter().filter(|g| g.accepted).count()
     }

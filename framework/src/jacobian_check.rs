@@ -21,6 +21,7 @@ pub struct CheckOptions {
     pub step: f64,
     /// An entry passes if `|analytic − numeric| <= abs_tol + rel_tol · max(|analytic|, |numeric|)`.
     pub abs_tol: f64,
+    /// Relative tolerance, on the larger magnitude of the two values.
     pub rel_tol: f64,
     /// Also perturb every block the model does not list, and fail if its residual moves.
     pub check_undeclared: bool,
@@ -38,18 +39,57 @@ pub enum JacobianError {
     #[error(
         "model '{model}': d(row {row})/d({block}[{col}]) is {analytic:.9e} analytically but {numeric:.9e} numerically"
     )]
-    Mismatch { model: String, block: String, row: usize, col: usize, analytic: f64, numeric: f64 },
+    /// An analytic entry differs from its central difference.
+    Mismatch {
+        /// The model's name.
+        model: String,
+        /// The perturbed block; for Φ, `column block -> row block[row in it]`.
+        block: String,
+        /// Row of the residual; for Φ, of the model's blocks stacked.
+        row: usize,
+        /// Tangent coordinate of the perturbed block.
+        col: usize,
+        /// The model's entry, of `H_b` or of Φ.
+        analytic: f64,
+        /// The central difference it is compared with.
+        numeric: f64,
+    },
     #[error("model '{model}' does not list block '{block}', but row {row} changes by {numeric:.3e} per unit of {block}[{col}]")]
-    Undeclared { model: String, block: String, row: usize, col: usize, numeric: f64 },
+    /// The residual moves with a block the model does not list (a forgotten Jacobian).
+    Undeclared {
+        /// The model's name.
+        model: String,
+        /// The unlisted block.
+        block: String,
+        /// Row of the residual that moves.
+        row: usize,
+        /// Tangent coordinate of the perturbed block.
+        col: usize,
+        /// The central difference `−Δr/2h`, where zero was expected.
+        numeric: f64,
+    },
     #[error("model '{model}' failed while being checked: {source}")]
-    Model { model: String, source: FilterError },
+    /// The model failed, or returned an invalid linearisation, while being checked.
+    Model {
+        /// The model's name.
+        model: String,
+        /// The model's error.
+        source: FilterError,
+    },
     #[error("model '{model}': {message}")]
-    Shape { model: String, message: String },
+    /// A process model wrote Φ of the wrong size.
+    Shape {
+        /// The model's name.
+        model: String,
+        /// The size written and the size expected.
+        message: String,
+    },
 }
 
 /// The largest discrepancy found per block, for a passing check.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CheckReport {
+    /// The model's name.
     pub model: String,
     /// (block name, largest |analytic − numeric|) per listed block.
     pub max_error: Vec<(String, f64)>,

@@ -21,26 +21,32 @@ pub struct LandmarkPool<T = (), M: Manifold = Vector3<f64>> {
 }
 
 impl<T, M: Manifold> LandmarkPool<T, M> {
+    /// An empty pool of at most `capacity` landmarks, whose blocks are named `name[i]`.
     pub fn new(name: impl Into<String>, capacity: usize) -> Self {
         LandmarkPool { name: name.into(), capacity, members: Vec::new(), added: 0 }
     }
 
+    /// The pool's name.
     pub fn name(&self) -> &str {
         &self.name
     }
 
+    /// The most landmarks held.
     pub fn capacity(&self) -> usize {
         self.capacity
     }
 
+    /// Number of landmarks held.
     pub fn len(&self) -> usize {
         self.members.len()
     }
 
+    /// True when the pool holds no landmark.
     pub fn is_empty(&self) -> bool {
         self.members.is_empty()
     }
 
+    /// True when [`insert`](Self::insert) would fail with `PoolFull`.
     pub fn is_full(&self) -> bool {
         self.members.len() >= self.capacity
     }
@@ -86,10 +92,12 @@ impl<T, M: Manifold> LandmarkPool<T, M> {
         Ok(drop.len())
     }
 
+    /// The payload of landmark `id`, if it is in this pool.
     pub fn payload(&self, id: BlockId<M>) -> Option<&T> {
         self.members.iter().find(|(m, _)| *m == id).map(|(_, p)| p)
     }
 
+    /// Mutable access to the payload of landmark `id`, if it is in this pool.
     pub fn payload_mut(&mut self, id: BlockId<M>) -> Option<&mut T> {
         self.members.iter_mut().find(|(m, _)| *m == id).map(|(_, p)| p)
     }
@@ -99,10 +107,12 @@ impl<T, M: Manifold> LandmarkPool<T, M> {
         self.members.iter().map(|(id, p)| (*id, p))
     }
 
+    /// Landmarks in insertion order, with mutable payloads.
     pub fn iter_mut(&mut self) -> impl Iterator<Item = (BlockId<M>, &mut T)> {
         self.members.iter_mut().map(|(id, p)| (*id, p))
     }
 
+    /// Handles of the landmarks, in insertion order.
     pub fn ids(&self) -> Vec<BlockId<M>> {
         self.members.iter().map(|(id, _)| *id).collect()
     }

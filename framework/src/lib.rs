@@ -10,9 +10,11 @@
 //! * [`CloneFifo`], [`LandmarkPool`]: stochastic clones and augmented landmarks.
 //! * [`ProcessModel`], [`MeasurementModel`], [`Linearization`]: what plug-ins implement.
 //! * [`check_jacobians`], [`check_process_jacobian`]: the public Jacobian checker;
-//!   [`strategies`] (feature `proptest`) generates random states for property tests.
+//!   `strategies` (feature `proptest`) generates random states for property tests.
 //! * [`UnobservableDirections`]: the opt-in observability-constrained update
 //!   ([`Filter::set_unobservable_directions`]).
+
+#![deny(missing_docs)]
 
 pub mod chi2;
 mod clone_fifo;

@@ -64,6 +64,7 @@ pub struct FilterSpec {
     pub fixed_blocks: std::ops::Range<usize>,
     /// Clones of the first R^3 and SO(3) blocks (a pose).
     pub clones: std::ops::Range<usize>,
+    /// Capacity of the clone FIFO.
     pub clone_capacity: usize,
     /// R^3 landmarks, correlated with the pose.
     pub landmarks: std::ops::Range<usize>,
@@ -80,15 +81,19 @@ impl Default for FilterSpec {
 /// A filter with a random layout, random values and a dense random covariance.
 #[derive(Clone, Debug)]
 pub struct RandomFilter {
+    /// The filter, holding every block below.
     pub filter: Filter,
     /// The pose every clone copies: position and orientation.
     pub position: BlockId<Vector3<f64>>,
+    /// The pose's orientation.
     pub orientation: BlockId<UnitQuaternion<f64>>,
     /// The other fixed blocks, in the order they were added.
     pub others: Vec<AnyBlockId>,
     /// Fixed parameters (not estimated), if requested.
     pub parameters: Vec<AnyBlockId>,
+    /// The FIFO of pose clones.
     pub clones: CloneFifo,
+    /// The R^3 landmarks, augmented from the pose with measurement noise.
     pub landmarks: LandmarkPool,
 }
 

@@ -13,8 +13,10 @@ use std::fmt;
 pub struct Time(pub i64);
 
 impl Time {
+    /// The epoch, 0 ns.
     pub const ZERO: Time = Time(0);
 
+    /// From integer nanoseconds since the epoch.
     pub fn from_nanos(ns: i64) -> Self {
         Time(ns)
     }
@@ -25,10 +27,13 @@ impl Time {
         Time((s * 1e9).round() as i64)
     }
 
+    /// Integer nanoseconds since the epoch.
     pub fn nanos(self) -> i64 {
         self.0
     }
 
+    /// Seconds since the epoch as an `f64` (to about 0.2 µs at Unix times); for
+    /// intervals use [`Time::seconds_since`].
     pub fn as_secs_f64(self) -> f64 {
         // Split so that large epochs keep their sub-microsecond part.
         let secs = self.0.div_euclid(1_000_000_000);

@@ -7,7 +7,9 @@ use nalgebra::{DMatrix, DVector, Dim, Matrix, RawStorage};
 /// The Jacobian of the measurement with respect to one block's error (m x dof).
 #[derive(Clone, Debug, PartialEq)]
 pub struct BlockJacobian {
+    /// The block the Jacobian is taken with respect to.
     pub block: AnyBlockId,
+    /// `H_b`, m x dof of the block.
     pub h: DMatrix<f64>,
 }
 
@@ -21,6 +23,7 @@ pub enum Noise {
 }
 
 impl Noise {
+    /// R as a dense m x m matrix.
     pub fn to_matrix(&self) -> DMatrix<f64> {
         match self {
             Noise::Diagonal(v) => DMatrix::from_diagonal(v),
@@ -41,9 +44,13 @@ impl Noise {
 ///   (`Gating::PerGroup`), e.g. one row per radar point; they sum to m.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Linearization {
+    /// `r = z ⊟ h(x)`, m rows.
     pub residual: DVector<f64>,
+    /// One Jacobian per block the measurement depends on.
     pub jacobians: Vec<BlockJacobian>,
+    /// The measurement noise covariance R (m x m).
     pub noise: Noise,
+    /// Row counts of the gating groups, in row order.
     pub groups: Vec<usize>,
 }
 
@@ -65,6 +72,7 @@ impl Linearization {
         l
     }
 
+    /// Number of measurement rows m.
     pub fn rows(&self) -> usize {
         self.residual.len()
     }

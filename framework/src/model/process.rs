@@ -6,7 +6,9 @@ use nalgebra::DMatrix;
 /// in the order of [`ProcessModel::blocks`]: `δx⁺ = Φ δx + w`, `w ~ N(0, Q)`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Transition {
+    /// Φ, the error-state transition over the model's blocks (k x k).
     pub phi: DMatrix<f64>,
+    /// Q, the process noise covariance over the same blocks (k x k).
     pub q: DMatrix<f64>,
 }
 
@@ -51,6 +53,7 @@ pub trait ProcessModel {
     /// What one step consumes (e.g. a pair of IMU samples, or a time step).
     type Input: ?Sized;
 
+    /// A short name, used in reports and errors.
     fn name(&self) -> &str;
 
     /// The blocks this model moves, in the order of Φ and Q.

@@ -29,6 +29,7 @@ impl<M> BlockId<M> {
         BlockId { slot, generation, _type: PhantomData }
     }
 
+    /// The untyped handle to the same block.
     pub fn any(self) -> AnyBlockId {
         AnyBlockId { slot: self.slot, generation: self.generation }
     }

@@ -36,10 +36,15 @@ pub enum BlockKind {
 /// A description of one block, as listed by [`State::blocks`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct BlockInfo {
+    /// The block's handle.
     pub id: AnyBlockId,
+    /// The name the block was added with.
     pub name: String,
+    /// What the block is for.
     pub kind: BlockKind,
+    /// Rust type name of the block's manifold (`std::any::type_name`).
     pub type_name: &'static str,
+    /// Degrees of freedom: the dimension of the block's tangent space.
     pub dof: usize,
     /// Error-state rows `offset..offset + dof`, or `None` for a fixed parameter.
     pub offset: Option<usize>,
@@ -70,6 +75,7 @@ pub struct State {
 }
 
 impl State {
+    /// An empty state: no blocks, error-state dimension 0.
     pub fn new() -> Self {
         Self::default()
     }
@@ -84,6 +90,7 @@ impl State {
         self.slots.iter().filter(|s| s.entry.is_some()).count()
     }
 
+    /// True when the state has no blocks.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -142,18 +149,22 @@ impl State {
         Ok(())
     }
 
+    /// The block's name.
     pub fn name(&self, id: impl Into<AnyBlockId>) -> Result<&str> {
         Ok(&self.entry(id.into())?.name)
     }
 
+    /// What the block is for.
     pub fn kind(&self, id: impl Into<AnyBlockId>) -> Result<BlockKind> {
         Ok(self.entry(id.into())?.kind)
     }
 
+    /// The block's degrees of freedom (its error-state rows when estimated).
     pub fn dof(&self, id: impl Into<AnyBlockId>) -> Result<usize> {
         Ok(self.entry(id.into())?.value.dof())
     }
 
+    /// True for an estimated block, false for a fixed parameter.
     pub fn is_estimated(&self, id: impl Into<AnyBlockId>) -> Result<bool> {
         Ok(self.entry(id.into())?.offset.is_some())
     }

@@ -6,7 +6,7 @@
 //! which the true system is invariant (e.g. global position and yaw of inertial
 //! odometry). [`Filter`](crate::Filter) keeps it in step with the layout and the
 //! linearised dynamics through every operation, and projects each measurement
-//! Jacobian onto `H N = 0` before gating and updating (see [`project`]).
+//! Jacobian onto `H N = 0` before gating and updating (`unobservable/project.rs`).
 //! docs/framework.md derives each rule.
 
 mod project;
