@@ -1,7 +1,7 @@
 //! An event the IMU model does not know (here a phantom 0.5 m/s velocity step in the IMU
 //! readings, as a collision or a touch-down the IMU misrepresents would give) leaves the
 //! filter sure of a wrong velocity; the Doppler gate would then reject every later scan.
-//! `[gating] doppler_reset_after` widens the velocity covariance after that many rejected
+//! `[updates] doppler_reset_after_scans` widens the velocity covariance after that many rejected
 //! scans in a row, and the estimate recovers.
 
 use rio::RioConfig;

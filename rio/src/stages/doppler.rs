@@ -34,9 +34,9 @@ pub struct DopplerStageConfig {
     pub ransac: RansacConfig,
     /// `[gating] doppler`.
     pub gate_probability: f64,
-    /// `[gating] doppler_reset_after`.
+    /// `[updates] doppler_reset_after_scans`.
     pub reset_after: usize,
-    /// `[trails] merge_within`: the static points published to the matching stages are
+    /// `[association] merge_within`: the static points published to the matching stages are
     /// merged this close (rio::matching::merge).
     pub merge_within: f64,
 }

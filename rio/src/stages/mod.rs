@@ -43,7 +43,7 @@ pub fn radar_stages(config: &RioConfig) -> Vec<Box<dyn ScanStage>> {
     stages
 }
 
-/// How predicted points are matched with detections (`[trails]`; docs/rio.md, "Matching").
+/// How predicted points are matched with detections (`[association]`; docs/rio.md, "Matching").
 #[derive(Clone, Debug, PartialEq)]
 pub struct Matching {
     /// The χ²(3) quantile of the association gate.
