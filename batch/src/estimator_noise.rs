@@ -49,16 +49,16 @@ impl EstimatorNoise {
             EstimatorNoise::Defaults => base,
             EstimatorNoise::Matched => {
                 // matched_estimator_config overwrites the limit; a configured one wins.
-                let limit = base.doppler_unwrap.unambiguous_velocity;
+                let limit = base.doppler_unwrap.unambiguous_velocity_m_s;
                 let mut c = matched_estimator_config(sim, base);
                 if limit.is_some() {
-                    c.doppler_unwrap.unambiguous_velocity = limit;
+                    c.doppler_unwrap.unambiguous_velocity_m_s = limit;
                 }
                 c
             }
         };
-        if config.doppler_unwrap.unambiguous_velocity.is_none() {
-            config.doppler_unwrap.unambiguous_velocity = Some(sim.radar.max_unambiguous_velocity_m_s);
+        if config.doppler_unwrap.unambiguous_velocity_m_s.is_none() {
+            config.doppler_unwrap.unambiguous_velocity_m_s = Some(sim.radar.max_unambiguous_velocity_m_s);
         }
         config
     }
@@ -80,7 +80,7 @@ mod tests {
         let c = EstimatorNoise::Defaults.apply(&sim, RioConfig::default());
         let expected = RioConfig::default();
         assert_eq!((c.imu, &c.radar), (expected.imu, &expected.radar));
-        assert_eq!(c.doppler_unwrap.unambiguous_velocity, Some(sim.radar.max_unambiguous_velocity_m_s));
+        assert_eq!(c.doppler_unwrap.unambiguous_velocity_m_s, Some(sim.radar.max_unambiguous_velocity_m_s));
     }
 
     #[test]
@@ -90,9 +90,9 @@ mod tests {
         assert_eq!(c.imu, sim.imu.noise);
         assert_eq!(c.radar.range_sigma_m, sim.radar.range_sigma_m);
         let mut base = RioConfig::default();
-        base.doppler_unwrap.unambiguous_velocity = Some(4.0);
+        base.doppler_unwrap.unambiguous_velocity_m_s = Some(4.0);
         for noise in [EstimatorNoise::Defaults, EstimatorNoise::Matched] {
-            assert_eq!(noise.apply(&sim, base.clone()).doppler_unwrap.unambiguous_velocity, Some(4.0), "{noise}");
+            assert_eq!(noise.apply(&sim, base.clone()).doppler_unwrap.unambiguous_velocity_m_s, Some(4.0), "{noise}");
         }
     }
 

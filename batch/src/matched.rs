@@ -27,7 +27,7 @@ pub fn matched_estimator_config(sim: &SimConfig, base: RioConfig) -> RioConfig {
         config.radar.elevation_sigma_deg = radar.elevation_sigma_deg;
         config.radar.doppler_sigma_m_s = radar.doppler_sigma_m_s;
     }
-    config.doppler_unwrap.unambiguous_velocity = Some(sim.radar.max_unambiguous_velocity_m_s);
+    config.doppler_unwrap.unambiguous_velocity_m_s = Some(sim.radar.max_unambiguous_velocity_m_s);
     config
 }
 
@@ -42,7 +42,7 @@ mod tests {
         assert_eq!(c.imu, sim.imu.noise);
         assert_eq!(c.radar.doppler_sigma_m_s, sim.radar.doppler_sigma_m_s);
         assert_eq!(c.radar.elevation_sigma_deg, sim.radar.elevation_sigma_deg);
-        assert_eq!(c.doppler_unwrap.unambiguous_velocity, Some(sim.radar.max_unambiguous_velocity_m_s));
+        assert_eq!(c.doppler_unwrap.unambiguous_velocity_m_s, Some(sim.radar.max_unambiguous_velocity_m_s));
         let quiet = SimConfig { noise_free: true, ..SimConfig::default() };
         let c = matched_estimator_config(&quiet, RioConfig::default());
         assert_eq!(c.imu, RioConfig::default().imu);

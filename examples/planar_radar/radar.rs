@@ -29,7 +29,7 @@ pub fn sim_config(seed: u64) -> SimConfig {
 /// The field of view the filter accepts. Elevation is always 0 after the projection,
 /// so only range and azimuth gate anything.
 pub fn point_filter() -> PointFilterConfig {
-    PointFilterConfig { min_range: 0.3, max_range: 10.0, max_abs_azimuth_deg: 60.0, ..PointFilterConfig::default() }
+    PointFilterConfig { min_range_m: 0.3, max_range_m: 10.0, max_abs_azimuth_deg: 60.0, ..PointFilterConfig::default() }
 }
 
 /// The scan as a range-azimuth radar reports it: `ρ [cos a, sin a, 0]` (range and

@@ -54,6 +54,9 @@ pub enum FilterError {
         /// The pool's capacity, in landmarks.
         capacity: usize,
     },
+    /// A gate probability outside `(0, 1]`.
+    #[error("gate probability {0} is not in (0, 1]")]
+    GateProbability(f64),
     /// A block's rows of N asked for or set while the observability constraint is off.
     #[error("the observability constraint is off: no unobservable directions were given")]
     NoUnobservableDirections,

@@ -497,6 +497,7 @@ impl Filter {
 
     /// Gates and applies a linearisation computed elsewhere.
     pub fn apply(&mut self, name: &str, lin: &Linearization, gating: Gating) -> Result<UpdateReport> {
+        gating.validated().map_err(|e| FilterError::model(name, e.to_string()))?;
         lin.validate(name, |b| self.state.dof(b))?;
         let m = lin.rows();
         let mut index = Vec::new();

@@ -1,7 +1,15 @@
 //! Chi-squared gating of measurement updates, and what it reports.
 
-use crate::chi2;
+use crate::{chi2, FilterError, Result};
 use serde::{Deserialize, Serialize};
+
+fn valid_probability(probability: f64) -> Result<f64> {
+    if probability > 0.0 && probability <= 1.0 {
+        Ok(probability)
+    } else {
+        Err(FilterError::GateProbability(probability))
+    }
+}
 
 /// How an update is tested before it is applied.
 ///
@@ -34,6 +42,27 @@ impl Default for Gating {
 }
 
 impl Gating {
+    /// One test on the whole measurement at `probability`, which must be in `(0, 1]`.
+    pub fn whole(probability: f64) -> Result<Self> {
+        Ok(Gating::Whole { probability: valid_probability(probability)? })
+    }
+
+    /// One test per row group at `probability`, which must be in `(0, 1]`.
+    pub fn per_group(probability: f64) -> Result<Self> {
+        Ok(Gating::PerGroup { probability: valid_probability(probability)? })
+    }
+
+    /// The gating itself, or the error of a probability outside `(0, 1]` (a gating built
+    /// as a literal: 99 for 99 % would otherwise open the gate, 0 reject everything).
+    pub fn validated(self) -> Result<Self> {
+        match self {
+            Gating::Off => Ok(self),
+            Gating::Whole { probability } | Gating::PerGroup { probability } => {
+                valid_probability(probability).map(|_| self)
+            }
+        }
+    }
+
     /// The threshold for a group of `dof` rows (infinite when gating is off).
     pub fn threshold(&self, dof: usize) -> f64 {
         match *self {

@@ -89,3 +89,18 @@ fn added_noise_lets_a_locked_out_reading_through() {
     let p = f.add_parameter("p", Vector3::zeros()).unwrap();
     assert!(f.add_noise(p, &nalgebra::DMatrix::identity(3, 3)).is_err());
 }
+
+#[test]
+fn a_probability_outside_zero_to_one_is_an_error_naming_the_model_not_an_open_gate() {
+    assert_eq!(Gating::whole(0.99), Ok(Gating::Whole { probability: 0.99 }));
+    assert_eq!(Gating::per_group(1.0), Ok(Gating::PerGroup { probability: 1.0 }));
+    for p in [99.0, 0.0, -0.5, f64::NAN] {
+        assert!(Gating::whole(p).is_err() && Gating::per_group(p).is_err(), "{p}");
+    }
+    let mut f = Filter::new();
+    let x = f.add_block("x", Vector3::zeros(), &[1.0; 3]).unwrap();
+    let m = Components { x, z: vec![(0, 0.3)], sigma: 0.1 };
+    let e = f.update_with(&m, Gating::Whole { probability: 99.0 }).unwrap_err();
+    assert!(e.to_string().contains("components") && e.to_string().contains("99"), "{e}");
+    assert_eq!(f.state().get(x).unwrap(), &Vector3::zeros(), "nothing applied");
+}

@@ -19,9 +19,9 @@ use serde::{Deserialize, Serialize};
 #[serde(default, deny_unknown_fields)]
 pub struct PointFilterConfig {
     /// Smallest accepted range (distance from the radar origin), metres. Default 0.3.
-    pub min_range: f64,
+    pub min_range_m: f64,
     /// Largest accepted range, metres. Default 10.0.
-    pub max_range: f64,
+    pub max_range_m: f64,
     /// Largest accepted |azimuth|, degrees, of the *measured* direction. Default 65.0:
     /// the AWR1843's ±60 deg field of view plus three of its 1.5 deg azimuth sigmas.
     /// (A gate at the field of view itself would cut the edge detections whose angular
@@ -42,8 +42,8 @@ pub struct PointFilterConfig {
 impl Default for PointFilterConfig {
     fn default() -> Self {
         PointFilterConfig {
-            min_range: 0.3,
-            max_range: 10.0,
+            min_range_m: 0.3,
+            max_range_m: 10.0,
             max_abs_azimuth_deg: 65.0,
             max_abs_elevation_deg: 25.0,
             min_intensity: None,
@@ -67,12 +67,12 @@ impl PointFilterConfig {
     /// stay infallible. An invalid configuration still filters without panicking:
     /// NaN limits reject every point.
     pub fn validate(&self) -> Result<(), PointFilterConfigError> {
-        let range_ok = self.min_range.is_finite()
-            && self.min_range >= 0.0
-            && !self.max_range.is_nan()
-            && self.max_range >= self.min_range;
+        let range_ok = self.min_range_m.is_finite()
+            && self.min_range_m >= 0.0
+            && !self.max_range_m.is_nan()
+            && self.max_range_m >= self.min_range_m;
         if !range_ok {
-            return Err(PointFilterConfigError::RangeWindow { min: self.min_range, max: self.max_range });
+            return Err(PointFilterConfigError::RangeWindow { min: self.min_range_m, max: self.max_range_m });
         }
         for limit in [self.max_abs_azimuth_deg, self.max_abs_elevation_deg] {
             if !(0.0..=180.0).contains(&limit) {
@@ -94,7 +94,7 @@ pub struct PointFilterCounts {
     pub kept: usize,
     /// Position, Doppler or a present intensity was NaN or infinite.
     pub non_finite: usize,
-    /// Range outside [min_range, max_range], or exactly zero (no direction).
+    /// Range outside [min_range_m, max_range_m], or exactly zero (no direction).
     pub out_of_range: usize,
     pub outside_azimuth: usize,
     pub outside_elevation: usize,
@@ -129,7 +129,7 @@ pub fn check_point(point: &RadarPoint, config: &PointFilterConfig) -> Result<(),
     let horizontal = p.x.hypot(p.y);
     let range = horizontal.hypot(p.z);
     // Written as negated "inside" tests so that a NaN limit rejects the point.
-    if !(range > 0.0 && range >= config.min_range && range <= config.max_range) {
+    if !(range > 0.0 && range >= config.min_range_m && range <= config.max_range_m) {
         return Err(PointRejection::OutOfRange);
     }
     let azimuth_inside = p.y.atan2(p.x).abs().to_degrees() <= config.max_abs_azimuth_deg;
@@ -236,7 +236,7 @@ mod tests {
 
     #[test]
     fn origin_is_rejected_even_with_zero_min_range() {
-        let c = PointFilterConfig { min_range: 0.0, ..Default::default() };
+        let c = PointFilterConfig { min_range_m: 0.0, ..Default::default() };
         assert_eq!(check_point(&point(0.0, 0.0, 0.0), &c), Err(PointRejection::OutOfRange));
     }
 
@@ -285,8 +285,8 @@ mod tests {
     #[test]
     fn invalid_configs_are_reported_and_nan_limits_reject_everything() {
         let bad = [
-            PointFilterConfig { min_range: 5.0, max_range: 1.0, ..Default::default() },
-            PointFilterConfig { min_range: f64::NAN, ..Default::default() },
+            PointFilterConfig { min_range_m: 5.0, max_range_m: 1.0, ..Default::default() },
+            PointFilterConfig { min_range_m: f64::NAN, ..Default::default() },
             PointFilterConfig { max_abs_azimuth_deg: -1.0, ..Default::default() },
             PointFilterConfig { max_abs_elevation_deg: f64::NAN, ..Default::default() },
             PointFilterConfig { min_intensity: Some(f64::NAN), ..Default::default() },

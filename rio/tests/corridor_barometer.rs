@@ -23,7 +23,7 @@ fn the_barometer_at_least_halves_the_height_error_in_a_corridor() {
         let sim = simulate(&SimConfig { seed, ..scene.clone() }).unwrap();
         assert!(!sim.baro.is_empty(), "the corridor scene simulates a barometer");
         let mut config = RioConfig::default();
-        config.doppler_unwrap.unambiguous_velocity = Some(sim.config.radar.max_unambiguous_velocity_m_s);
+        config.doppler_unwrap.unambiguous_velocity_m_s = Some(sim.config.radar.max_unambiguous_velocity_m_s);
         let with = height_rms(&sim, &config);
         let without = height_rms(&sim, &config.clone().ablation(Ablation::NoBarometer));
         eprintln!("seed {seed}: height RMS {with:.3} m with the barometer, {without:.3} m without");

@@ -52,7 +52,7 @@ fn noise_free_with_15_percent_outliers_is_exact() {
 fn noisy_scan_is_recovered_within_its_covariance() {
     let velocity = Vector3::new(-0.8, 0.6, -0.2);
     let sigma = 0.03;
-    let config = RansacConfig { doppler_sigma: Some(sigma), ..Default::default() };
+    let config = RansacConfig { doppler_sigma_m_s: Some(sigma), ..Default::default() };
     let mut worst_mahalanobis: f64 = 0.0;
     for seed in 0..20 {
         let mut rng = GaussianRng::new(100 + seed);
@@ -158,7 +158,7 @@ fn mostly_outliers_gives_too_few_inliers() {
     let mut rng = GaussianRng::new(4);
     // Every point an outlier with an independent offset: no consensus beyond chance.
     let points = synthetic_scan(&mut rng, &Vector3::x(), 12, 12, 0.0);
-    let config = RansacConfig { inlier_threshold: 0.01, ..Default::default() };
+    let config = RansacConfig { inlier_threshold_m_s: 0.01, ..Default::default() };
     assert!(matches!(estimate_ego_velocity(&points, &config, 0), Err(RansacError::TooFewInliers { .. })));
 }
 

@@ -55,7 +55,7 @@ proptest! {
                 RadarPoint { position: u * 4.0, doppler: wrap_doppler(truth, v_max), intensity: None }
             })
             .collect();
-        let config = DopplerUnwrapConfig { unambiguous_velocity: Some(v_max), boundary_margin: 0.5 };
+        let config = DopplerUnwrapConfig { unambiguous_velocity_m_s: Some(v_max), boundary_margin_m_s: 0.5 };
         let out = unwrap_points(&points, &(velocity + Vector3::new(ex, ey, 0.0)), &config).unwrap();
         prop_assert_eq!(out.counts.kept, 40);
         for p in &out.points {

@@ -15,7 +15,7 @@ fn twice_the_angular_noise_is_learnt_and_corrected() {
         let config = scale_sensor_noise(&SimConfig { seed, ..SimConfig::default() }, 2.0).unwrap();
         let sim = simulate(&config).unwrap();
         let mut estimator = RioConfig::default();
-        estimator.doppler_unwrap.unambiguous_velocity = Some(sim.config.radar.max_unambiguous_velocity_m_s);
+        estimator.doppler_unwrap.unambiguous_velocity_m_s = Some(sim.config.radar.max_unambiguous_velocity_m_s);
         let reference = Some(sim.ground_truth[0]);
         let out = run(&sim.records(), &estimator, &sim.extrinsics, Start::Rest { reference }).unwrap();
         let ratio = out.scans.iter().rev().find_map(|s| s.value("learnt_angle_scale")).unwrap();

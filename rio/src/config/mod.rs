@@ -10,8 +10,10 @@ use sensors::imu::ImuNoise;
 use serde::{Deserialize, Serialize};
 
 mod renamed;
+mod validate;
 
 pub use renamed::{BothNamesSet, RenamedKey};
+pub use validate::InvalidSetting;
 
 /// The whole configuration. Unknown keys are an error, so a typo is never silently ignored.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -71,6 +73,9 @@ pub enum ConfigError {
     /// An old key and its new name both set.
     #[error(transparent)]
     BothNames(#[from] renamed::BothNamesSet),
+    /// A value the estimator cannot use (a probability above 1, a σ of 0).
+    #[error(transparent)]
+    Invalid(#[from] InvalidSetting),
 }
 
 /// IMU noise for a small drone in flight: the datasheet densities of a Pixhawk-class
@@ -92,11 +97,14 @@ pub fn drone_imu_noise() -> ImuNoise {
 impl RioConfig {
     /// Parses TOML; unknown keys and wrong types are errors naming the key. Keys renamed
     /// since the previous release are read under their new names ([`RenamedKey`], for the
-    /// caller to warn about).
+    /// caller to warn about). Values the estimator cannot use are errors naming them
+    /// ([`RioConfig::validate`]).
     pub fn from_toml(text: &str) -> Result<(Self, Vec<RenamedKey>), ConfigError> {
         let mut table: toml::Table = toml::from_str(text)?;
         let renamed = renamed::migrate(&mut table)?;
-        Ok((table.try_into()?, renamed))
+        let config: RioConfig = table.try_into()?;
+        config.validate()?;
+        Ok((config, renamed))
     }
 
     pub fn to_toml(&self) -> String {
@@ -281,12 +289,16 @@ pub struct LandmarkConfig {
     pub retire_crowded: bool,
     /// Retire a landmark when the association costs (squared Mahalanobis distances of
     /// prediction and detection) of its latest this-many matches sum beyond the
-    /// `gating.landmark` quantile of χ²(3 × this): matched with its own scatterer each cost
+    /// `consistency_probability` quantile of χ²(3 × this): matched with its own scatterer each cost
     /// is χ²(3); matched with a neighbour, on the scans that miss its own and never show
     /// both (which `retire_crowded` cannot see), the offset inflates them. 0: off.
     /// Default 5 (in simulation it halves the wrong associations that are left, and the
     /// Monte Carlo NEES of seeds 51-100 falls from 3.44 to 3.16; docs/rio.md).
     pub consistency_window: usize,
+    /// The probability of that test (no unit): a landmark matched with its own scatterer
+    /// passes it with this probability (so is retired by chance in 1 − this of its windows).
+    /// Default 0.99.
+    pub consistency_probability: f64,
 }
 
 impl Default for LandmarkConfig {
@@ -298,6 +310,7 @@ impl Default for LandmarkConfig {
             max_calibration_sigma_m: 0.1,
             retire_crowded: true,
             consistency_window: 5,
+            consistency_probability: 0.99,
         }
     }
 }

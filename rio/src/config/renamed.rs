@@ -29,6 +29,17 @@ const RENAMED: &[(&str, &str)] = &[
     ("radar.range_sigma", "radar.range_sigma_m"),
     ("radar.doppler_sigma", "radar.doppler_sigma_m_s"),
     ("calibration.translation_sigma", "calibration.translation_sigma_m"),
+    ("preprocess.min_range", "preprocess.min_range_m"),
+    ("preprocess.max_range", "preprocess.max_range_m"),
+    ("doppler_unwrap.unambiguous_velocity", "doppler_unwrap.unambiguous_velocity_m_s"),
+    ("doppler_unwrap.boundary_margin", "doppler_unwrap.boundary_margin_m_s"),
+    ("ransac.inlier_threshold", "ransac.inlier_threshold_m_s"),
+    ("ransac.doppler_sigma", "ransac.doppler_sigma_m_s"),
+    ("zero_velocity.resolution", "zero_velocity.doppler_floor_m_s"),
+    ("zero_velocity.sigma", "zero_velocity.sigma_m_s"),
+    ("zero_velocity.accel_shift_floor", "zero_velocity.accel_shift_floor_m_s2"),
+    ("zero_velocity.gyro_shift_floor", "zero_velocity.gyro_shift_floor_rad_s"),
+    ("barometer.offset_drift", "barometer.offset_drift_m_per_sqrt_s"),
 ];
 
 /// Both the old and the new name of a key are set.

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 pub struct RansacConfig {
     /// A point is an inlier when `|doppler_i + u_iᵀ v| ≤` this, m/s. Default 0.15
     /// (about 3 σ of an AWR1843's Doppler noise indoors).
-    pub inlier_threshold: f64,
+    pub inlier_threshold_m_s: f64,
     /// Wanted probability that at least one 3-point sample is outlier-free. Default 0.9999.
     pub success_probability: f64,
     /// Assumed fraction of outliers in a scan, in [0, 1). Default 0.4.
@@ -35,20 +35,20 @@ pub struct RansacConfig {
     pub max_condition_number: f64,
     /// Doppler noise σ for the covariance, m/s. Default None: estimated from the
     /// inliers' residuals, `sqrt(RSS / (m − 3))`.
-    pub doppler_sigma: Option<f64>,
+    pub doppler_sigma_m_s: Option<f64>,
 }
 
 impl Default for RansacConfig {
     fn default() -> Self {
         RansacConfig {
-            inlier_threshold: 0.15,
+            inlier_threshold_m_s: 0.15,
             success_probability: 0.9999,
             outlier_ratio: 0.4,
             max_iterations: 200,
             min_inliers: 6,
             min_sample_determinant: 0.01,
             max_condition_number: 1000.0,
-            doppler_sigma: None,
+            doppler_sigma_m_s: None,
         }
     }
 }
@@ -88,8 +88,8 @@ pub struct EgoVelocityEstimate {
 impl RansacConfig {
     pub fn validate(&self) -> Result<(), RansacError> {
         let fail = |what| Err(RansacError::InvalidConfig(what));
-        if !(self.inlier_threshold.is_finite() && self.inlier_threshold > 0.0) {
-            return fail("inlier_threshold must be finite and positive");
+        if !(self.inlier_threshold_m_s.is_finite() && self.inlier_threshold_m_s > 0.0) {
+            return fail("inlier_threshold_m_s must be finite and positive");
         }
         if !(self.success_probability > 0.0 && self.success_probability < 1.0) {
             return fail("success_probability must be in (0, 1)");
@@ -109,9 +109,9 @@ impl RansacConfig {
         if !(self.max_condition_number.is_finite() && self.max_condition_number >= 1.0) {
             return fail("max_condition_number must be finite and at least 1");
         }
-        if let Some(sigma) = self.doppler_sigma {
+        if let Some(sigma) = self.doppler_sigma_m_s {
             if !(sigma.is_finite() && sigma > 0.0) {
-                return fail("doppler_sigma must be finite and positive");
+                return fail("doppler_sigma_m_s must be finite and positive");
             }
         }
         Ok(())
@@ -172,14 +172,14 @@ pub fn estimate_ego_velocity(
     }
 
     let (hypothesis, hypotheses) = best_hypothesis(&observations, config, seed)?;
-    let mut inliers = inliers_of(&observations, &hypothesis, config.inlier_threshold);
+    let mut inliers = inliers_of(&observations, &hypothesis, config.inlier_threshold_m_s);
     if inliers.len() < required {
         return Err(RansacError::TooFewInliers { found: inliers.len(), required });
     }
     let mut fit = least_squares(&observations, &inliers, config)?;
     // One re-classification with the refit velocity: the 3-point hypothesis carries
     // the noise of three points, the refit that of all inliers.
-    let refined = inliers_of(&observations, &fit.velocity, config.inlier_threshold);
+    let refined = inliers_of(&observations, &fit.velocity, config.inlier_threshold_m_s);
     if refined != inliers && refined.len() >= required {
         if let Ok(refit) = least_squares(&observations, &refined, config) {
             fit = refit;
@@ -209,7 +209,7 @@ fn best_hypothesis(
     // (nearly) coplanar scan terminates.
     let max_draws = wanted.saturating_mul(10);
     let mut rng = GaussianRng::new(seed);
-    let threshold = config.inlier_threshold;
+    let threshold = config.inlier_threshold_m_s;
     let mut best: Option<(usize, f64, Vector3<f64>)> = None;
     let mut scored = 0;
     let mut draws = 0;
@@ -315,7 +315,7 @@ fn least_squares(
     let cholesky = normal.cholesky().ok_or_else(ill)?;
     let velocity = cholesky.solve(&rhs);
     let m = selected.len();
-    let sigma = match config.doppler_sigma {
+    let sigma = match config.doppler_sigma_m_s {
         Some(sigma) => sigma,
         None if m > 3 => {
             let rss: f64 = selected.iter().map(|&k| observations[k].residual(&velocity).powi(2)).sum();
@@ -323,7 +323,7 @@ fn least_squares(
         }
         // Three points fit exactly: fall back to the spread the inlier band allows
         // (a uniform distribution on ±threshold).
-        None => config.inlier_threshold / 3f64.sqrt(),
+        None => config.inlier_threshold_m_s / 3f64.sqrt(),
     };
     let covariance = cholesky.solve(&Matrix3::identity()) * (sigma * sigma);
     let finite = velocity.iter().chain(covariance.iter()).all(|x| x.is_finite());
@@ -371,7 +371,7 @@ mod tests {
     fn invalid_configs_are_rejected() {
         let c = RansacConfig::default();
         for bad in [
-            RansacConfig { inlier_threshold: 0.0, ..c.clone() },
+            RansacConfig { inlier_threshold_m_s: 0.0, ..c.clone() },
             RansacConfig { success_probability: 1.0, ..c.clone() },
             RansacConfig { outlier_ratio: 1.0, ..c.clone() },
             RansacConfig { outlier_ratio: f64::NAN, ..c.clone() },
@@ -379,7 +379,7 @@ mod tests {
             RansacConfig { min_inliers: 2, ..c.clone() },
             RansacConfig { min_sample_determinant: 1.0, ..c.clone() },
             RansacConfig { max_condition_number: f64::INFINITY, ..c.clone() },
-            RansacConfig { doppler_sigma: Some(-1.0), ..c.clone() },
+            RansacConfig { doppler_sigma_m_s: Some(-1.0), ..c.clone() },
         ] {
             assert!(matches!(estimate_ego_velocity(&[], &bad, 0), Err(RansacError::InvalidConfig(_))), "{bad:?}");
         }

@@ -1,6 +1,6 @@
 //! The static points of a scan, selected at the scan's own noise level.
 //!
-//! RANSAC (doppler::ransac) finds the consensus with a fixed band, `±inlier_threshold`. A
+//! RANSAC (doppler::ransac) finds the consensus with a fixed band, `±inlier_threshold_m_s`. A
 //! radar noisier than that band, or a fast flight whose direction noise widens every
 //! residual, loses good points to it; a cleaner one lets ghosts in. So RANSAC's consensus
 //! only seeds the selection. Each point's residual about the least-squares velocity,

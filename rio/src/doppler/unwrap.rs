@@ -9,7 +9,7 @@
 //! Doppler is within `v_max` of the prediction; when the prediction's uncertainty
 //! (plus the point's own motion, for a moving target) is comparable to `v_max`, the
 //! neighbouring alias is as plausible and the choice cannot be trusted. Points whose
-//! unwrapped value lies within `boundary_margin` of that `±v_max` limit are then
+//! unwrapped value lies within `boundary_margin_m_s` of that `±v_max` limit are then
 //! rejected rather than guessed; choose the margin as about 3 σ of the predicted
 //! Doppler.
 
@@ -24,16 +24,16 @@ pub struct DopplerUnwrapConfig {
     /// Unambiguous maximum radial velocity `v_max`, m/s: measured Dopplers lie in
     /// `[−v_max, v_max)`. None (the default): the radar does not alias and points
     /// pass unchanged.
-    pub unambiguous_velocity: Option<f64>,
-    /// Points whose unwrapped Doppler is farther than `v_max − boundary_margin` from
+    pub unambiguous_velocity_m_s: Option<f64>,
+    /// Points whose unwrapped Doppler is farther than `v_max − boundary_margin_m_s` from
     /// the prediction are rejected as ambiguous, m/s. 0 (the default) rejects none.
     /// Must be in `[0, v_max]`.
-    pub boundary_margin: f64,
+    pub boundary_margin_m_s: f64,
 }
 
 impl Default for DopplerUnwrapConfig {
     fn default() -> Self {
-        DopplerUnwrapConfig { unambiguous_velocity: None, boundary_margin: 0.0 }
+        DopplerUnwrapConfig { unambiguous_velocity_m_s: None, boundary_margin_m_s: 0.0 }
     }
 }
 
@@ -50,14 +50,14 @@ pub enum DopplerUnwrapError {
 
 impl DopplerUnwrapConfig {
     pub fn validate(&self) -> Result<(), DopplerUnwrapError> {
-        let Some(v_max) = self.unambiguous_velocity else {
+        let Some(v_max) = self.unambiguous_velocity_m_s else {
             return Ok(());
         };
         if !(v_max.is_finite() && v_max > 0.0) {
             return Err(DopplerUnwrapError::UnambiguousVelocity(v_max));
         }
-        if !(0.0..=v_max).contains(&self.boundary_margin) {
-            return Err(DopplerUnwrapError::BoundaryMargin(self.boundary_margin));
+        if !(0.0..=v_max).contains(&self.boundary_margin_m_s) {
+            return Err(DopplerUnwrapError::BoundaryMargin(self.boundary_margin_m_s));
         }
         Ok(())
     }
@@ -113,14 +113,14 @@ pub struct UnwrapCounts {
     pub kept: usize,
     /// Kept points moved to another alias than the measured one (`k ≠ 0`).
     pub realiased: usize,
-    /// Rejected: within `boundary_margin` of the ambiguity limit.
+    /// Rejected: within `boundary_margin_m_s` of the ambiguity limit.
     pub near_boundary: usize,
     /// Rejected: non-finite Doppler or position, or a point at the origin.
     pub invalid: usize,
 }
 
 /// Unwraps every point's Doppler against the Doppler predicted from the predicted
-/// radar velocity (radar frame, m/s). With `unambiguous_velocity: None` only
+/// radar velocity (radar frame, m/s). With `unambiguous_velocity_m_s: None` only
 /// invalid points are dropped and Dopplers are unchanged.
 pub fn unwrap_points(
     points: &[RadarPoint],
@@ -142,11 +142,13 @@ pub fn unwrap_points(
             out.counts.invalid += 1;
             continue;
         };
-        let doppler = match config.unambiguous_velocity {
+        let doppler = match config.unambiguous_velocity_m_s {
             None => point.doppler,
             Some(v_max) => {
                 let unwrapped = unwrap_doppler(point.doppler, predicted, v_max);
-                if config.boundary_margin > 0.0 && (unwrapped - predicted).abs() > v_max - config.boundary_margin {
+                if config.boundary_margin_m_s > 0.0
+                    && (unwrapped - predicted).abs() > v_max - config.boundary_margin_m_s
+                {
                     out.counts.near_boundary += 1;
                     continue;
                 }
@@ -239,7 +241,7 @@ mod tests {
         let directions = [Vector3::new(1.0, 0.0, 0.0), Vector3::new(1.0, 0.5, 0.1), Vector3::new(1.0, -0.5, -0.2)];
         let truths: Vec<_> = directions.iter().map(|d| (d * 3.0, predicted_doppler(d, &v_true).unwrap())).collect();
         let measured: Vec<_> = truths.iter().map(|&(p, d)| (p, wrap_doppler(d, V_MAX))).collect();
-        let config = DopplerUnwrapConfig { unambiguous_velocity: Some(V_MAX), boundary_margin: 0.2 };
+        let config = DopplerUnwrapConfig { unambiguous_velocity_m_s: Some(V_MAX), boundary_margin_m_s: 0.2 };
         let v_pred = v_true + Vector3::new(0.3, 0.2, -0.1);
         let out = unwrap_points(&scan(&measured), &v_pred, &config).unwrap();
         assert_eq!(out.counts, UnwrapCounts { input: 3, kept: 3, realiased: 3, near_boundary: 0, invalid: 0 });
@@ -255,11 +257,11 @@ mod tests {
         let position = Vector3::new(2.0, 0.0, 0.0);
         // Predicted Doppler 0; measured 1.4 is 1.4 m/s from the prediction (limit 1.5).
         let points = scan(&[(position, 1.4), (position, 0.5), (Vector3::zeros(), 0.0), (position, f64::NAN)]);
-        let with_margin = DopplerUnwrapConfig { unambiguous_velocity: Some(V_MAX), boundary_margin: 0.2 };
+        let with_margin = DopplerUnwrapConfig { unambiguous_velocity_m_s: Some(V_MAX), boundary_margin_m_s: 0.2 };
         let out = unwrap_points(&points, &Vector3::zeros(), &with_margin).unwrap();
         assert_eq!(out.counts, UnwrapCounts { input: 4, kept: 1, realiased: 0, near_boundary: 1, invalid: 2 });
         assert_eq!(out.source_indices, vec![1]);
-        let without = DopplerUnwrapConfig { boundary_margin: 0.0, ..with_margin };
+        let without = DopplerUnwrapConfig { boundary_margin_m_s: 0.0, ..with_margin };
         assert_eq!(unwrap_points(&points, &Vector3::zeros(), &without).unwrap().counts.kept, 2);
     }
 
@@ -274,14 +276,14 @@ mod tests {
     fn bad_configs_and_predictions_are_errors() {
         let p = scan(&[(Vector3::new(1.0, 0.0, 0.0), 0.0)]);
         for config in [
-            DopplerUnwrapConfig { unambiguous_velocity: Some(0.0), boundary_margin: 0.0 },
-            DopplerUnwrapConfig { unambiguous_velocity: Some(f64::NAN), boundary_margin: 0.0 },
-            DopplerUnwrapConfig { unambiguous_velocity: Some(1.0), boundary_margin: 1.5 },
-            DopplerUnwrapConfig { unambiguous_velocity: Some(1.0), boundary_margin: -0.1 },
+            DopplerUnwrapConfig { unambiguous_velocity_m_s: Some(0.0), boundary_margin_m_s: 0.0 },
+            DopplerUnwrapConfig { unambiguous_velocity_m_s: Some(f64::NAN), boundary_margin_m_s: 0.0 },
+            DopplerUnwrapConfig { unambiguous_velocity_m_s: Some(1.0), boundary_margin_m_s: 1.5 },
+            DopplerUnwrapConfig { unambiguous_velocity_m_s: Some(1.0), boundary_margin_m_s: -0.1 },
         ] {
             assert!(unwrap_points(&p, &Vector3::zeros(), &config).is_err(), "{config:?}");
         }
-        let config = DopplerUnwrapConfig { unambiguous_velocity: Some(1.0), boundary_margin: 0.0 };
+        let config = DopplerUnwrapConfig { unambiguous_velocity_m_s: Some(1.0), boundary_margin_m_s: 0.0 };
         assert_eq!(
             unwrap_points(&p, &Vector3::new(f64::NAN, 0.0, 0.0), &config),
             Err(DopplerUnwrapError::NonFinitePrediction)

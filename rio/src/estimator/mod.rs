@@ -73,7 +73,8 @@ impl RioEstimator {
         Self::with_stages(config, init, first_sample, extrinsics, stages)
     }
 
-    /// The same, running `stages` on every scan, in this order.
+    /// The same, running `stages` on every scan, in this order. A configuration that
+    /// fails [`RioConfig::validate`] is a `FilterError::Model` named "configuration".
     pub fn with_stages(
         config: RioConfig,
         init: &ImuInit,
@@ -81,6 +82,7 @@ impl RioEstimator {
         extrinsics: &Extrinsics,
         stages: Vec<Box<dyn ScanStage>>,
     ) -> Result<Self> {
+        config.validate().map_err(|e| eskf::FilterError::model("configuration", e.to_string()))?;
         let mut filter = Filter::new();
         let blocks = add_blocks(&mut filter, &config, init, extrinsics)?;
         let clones = CloneFifo::new(

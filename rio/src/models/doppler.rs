@@ -64,13 +64,15 @@ pub struct DopplerVelocity {
     /// Doppler noise σ, m/s.
     pub sigma: f64,
     /// Chi-squared probability of the per-point gate.
-    pub probability: f64,
+    probability: f64,
     /// Noise of the detections' positions. When set, each row's variance also carries
     /// the error of its direction: `σ² + g Σ_r gᵀ` with `g = ∂h/∂r = −v_Rᵀ (I − u uᵀ)/|r|`
     /// (the direction is a noisy regressor, not a known constant). None: `σ²` only.
     pub point_noise: Option<PointNoise>,
     points: Vec<DopplerPoint>,
 }
+
+crate::models::gated_model!(DopplerVelocity);
 
 impl DopplerVelocity {
     /// A model over `points` (radar frame) with Doppler noise `sigma` (m/s) and the default

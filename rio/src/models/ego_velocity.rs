@@ -57,10 +57,12 @@ pub struct EgoVelocity {
     /// The errors-in-variables attenuation `A = Λ⁻¹ S` (zero for exact directions).
     pub attenuation: Matrix3<f64>,
     /// Chi-squared probability of the gate on the whole 3-vector.
-    pub probability: f64,
+    probability: f64,
     /// The radar time offset, when estimated (docs/rio-models.md, "Radar time offset").
     pub time_offset: Option<TimeShift>,
 }
+
+crate::models::gated_model!(EgoVelocity);
 
 /// How the prediction moves with the radar time offset `δt`: the scan was processed at
 /// the offset `processed_at`; at another `δt` the radar velocity is, to first order,

@@ -39,9 +39,11 @@ pub struct LandmarkDistance {
     /// σ of the measured range, m.
     pub range_sigma: f64,
     /// Chi-squared probability of the per-landmark gate.
-    pub probability: f64,
+    probability: f64,
     observations: Vec<LandmarkObservation>,
 }
+
+crate::models::gated_model!(LandmarkDistance);
 
 impl LandmarkDistance {
     /// Fails if `range_sigma` is not positive or a range is not finite.

@@ -43,6 +43,29 @@ pub const MIN_RANGE: f64 = 1e-3;
 /// Default chi-squared probability of the per-point gate.
 pub const DEFAULT_GATE_PROBABILITY: f64 = 0.99;
 
+/// `gated(probability)` for a model with a private `probability` field: the model is
+/// built with its gate in one expression, and a probability outside `(0, 1]` is an error
+/// there, not an open gate at the update.
+macro_rules! gated_model {
+    ($model:ty) => {
+        impl $model {
+            /// The same model, gated at `probability` (default
+            /// [`DEFAULT_GATE_PROBABILITY`](crate::models::DEFAULT_GATE_PROBABILITY)); an
+            /// error unless it is in `(0, 1]`.
+            pub fn gated(self, probability: f64) -> eskf::Result<Self> {
+                eskf::Gating::whole(probability)?;
+                Ok(Self { probability, ..self })
+            }
+
+            /// The probability of its chi-squared gate.
+            pub fn gate_probability(&self) -> f64 {
+                self.probability
+            }
+        }
+    };
+}
+pub(crate) use gated_model;
+
 /// Handles of a pose: a world position and the orientation `R_WI`, either the
 /// current IMU pose or a stochastic clone of it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -158,8 +158,10 @@ pub struct PointInRadarFrame {
     /// The measured position in the current radar frame, m.
     pub measured: Vector3<f64>,
     pub sigma: f64,
-    pub probability: f64,
+    probability: f64,
 }
+
+crate::models::gated_model!(PointInRadarFrame);
 
 impl PointInRadarFrame {
     pub fn new(geometry: RadarGeometry, observed: ObservedPoint, measured: Vector3<f64>, sigma: f64) -> Result<Self> {

@@ -69,9 +69,11 @@ pub struct TrailDistance {
     /// Covariance of the past point `r_p` (radar frame).
     pub past_point_noise: PointNoise,
     /// Chi-squared probability of the per-observation gate.
-    pub probability: f64,
+    probability: f64,
     observations: Vec<TrailObservation>,
 }
+
+crate::models::gated_model!(TrailDistance);
 
 impl TrailDistance {
     /// Fails if `range_sigma` is not positive or an observation is not finite.

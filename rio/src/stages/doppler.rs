@@ -23,6 +23,17 @@ use sensors::RadarPoint;
 /// consensus of clutter, whose Dopplers are spread over metres per second, far above.
 const MAX_SCATTER_RATIO: f64 = 3.0;
 
+/// A scan counts against the filter in the reset test only with this many RANSAC inliers
+/// (the default `ransac.min_inliers`: a lower configured minimum lets more scans be
+/// fused, not reset the velocity)...
+const CREDIBLE_MIN_INLIERS: usize = 6;
+/// ...and when they are at least this share of its candidate points: a scan most of whose
+/// points disagree with its consensus is clutter, rejected on its own merits.
+const CREDIBLE_MIN_INLIER_SHARE: f64 = 0.5;
+/// The reset widens the velocity covariance to this many times the innovation's size, in
+/// every direction: wide enough that the scan's own update, gated against it, is taken.
+const RESET_WIDENING: f64 = 2.0;
+
 /// What the Doppler stage is configured with (sections of [`RioConfig`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct DopplerStageConfig {
@@ -210,8 +221,8 @@ impl DopplerStage {
         match self.config.model {
             DopplerModel::PerPoint => {
                 let (gyro, sigma) = (ctx.imu_sample.gyro, self.config.radar.doppler_sigma_m_s);
-                let mut model = DopplerVelocity::new(&ctx.blocks.imu, ctx.blocks.extrinsics, gyro, inliers, sigma)?;
-                model.probability = self.config.gate_probability;
+                let mut model = DopplerVelocity::new(&ctx.blocks.imu, ctx.blocks.extrinsics, gyro, inliers, sigma)?
+                    .gated(self.config.gate_probability)?;
                 model.point_noise = Some(self.config.radar.point_noise());
                 report.updates = counts(&ctx.filter.update(&model)?);
                 Ok(())
@@ -233,13 +244,12 @@ impl DopplerStage {
         let (blocks, state, gyro) = (ctx.blocks, ctx.filter.state(), ctx.imu_sample.gyro);
         let mut model = match EgoVelocity::from_points_with(state, &blocks.imu, blocks.extrinsics, gyro, inliers, noise)
         {
-            Ok(m) => m,
+            Ok(m) => m.gated(self.config.gate_probability)?,
             Err(e) => {
                 report.warnings.push(format!("no Doppler update: {e}"));
                 return Ok(());
             }
         };
-        model.probability = self.config.gate_probability;
         model.time_offset = time_shift(ctx)?;
         // Every static scene teaches the noise level, whether or not the filter agrees with
         // it: learning only from accepted scans would keep the scans whose attenuation the
@@ -250,7 +260,8 @@ impl DopplerStage {
         let mut whole = counts(&update);
         // Only a scan most of whose points agree on one velocity counts against the filter:
         // a scan of clutter is rejected on its own merits.
-        let credible = inliers.len() >= 6 && 2 * inliers.len() >= candidates;
+        let credible = inliers.len() >= CREDIBLE_MIN_INLIERS
+            && inliers.len() as f64 >= CREDIBLE_MIN_INLIER_SHARE * candidates as f64;
         if whole.accepted > 0 {
             self.rejected_in_a_row = 0;
         } else if credible {
@@ -265,7 +276,7 @@ impl DopplerStage {
     }
 
     /// The velocity changed in a way the IMU model missed: widen its covariance by the
-    /// innovation (twice its size, in every direction) and take the scan.
+    /// innovation (`RESET_WIDENING` times its size, in every direction) and take the scan.
     fn reset_velocity(
         &mut self,
         ctx: &mut StageContext,
@@ -274,13 +285,13 @@ impl DopplerStage {
     ) -> Result<UpdateCounts> {
         let residual = eskf::MeasurementModel::linearize(model, ctx.filter.state())?.residual;
         let size = residual.iter().map(|r| r * r).sum::<f64>().sqrt();
-        let widen = nalgebra::DMatrix::<f64>::identity(3, 3) * (2.0 * size).powi(2);
+        let widen = nalgebra::DMatrix::<f64>::identity(3, 3) * (RESET_WIDENING * size).powi(2);
         ctx.filter.add_noise(ctx.blocks.imu.velocity, &widen)?;
         let whole = counts(&ctx.filter.update(model)?);
         report.warnings.push(format!(
             "{} Doppler updates in a row failed the gate: velocity covariance widened by ({:.2} m/s)² and the scan {}",
             self.rejected_in_a_row,
-            2.0 * size,
+            RESET_WIDENING * size,
             if whole.accepted > 0 { "taken" } else { "still rejected" }
         ));
         self.rejected_in_a_row = 0;

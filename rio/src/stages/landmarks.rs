@@ -119,8 +119,8 @@ impl ScanStage for LandmarkStage {
             .collect();
         if !observations.is_empty() {
             let pose = ctx.scan_pose()?;
-            let mut model = LandmarkDistance::new(pose, ctx.blocks.extrinsics, observations, self.config.range_sigma)?;
-            model.probability = self.config.gate_probability;
+            let model = LandmarkDistance::new(pose, ctx.blocks.extrinsics, observations, self.config.range_sigma)?
+                .gated(self.config.gate_probability)?;
             report.updates = counts(&ctx.filter.update(&model)?);
         }
         self.retire(ctx, &ids, &retire, report)
@@ -178,7 +178,7 @@ impl LandmarkStage {
         let config = &self.config.landmarks;
         let crowded = |l: usize| config.retire_crowded && found.crowded[l];
         let window = config.consistency_window;
-        let limit = eskf::chi2::quantile_cached(self.config.gate_probability, 3 * window.max(1));
+        let limit = eskf::chi2::quantile_cached(config.consistency_probability, 3 * window.max(1));
         let mut retire: Vec<Retire> =
             (0..ids.len()).map(|l| if crowded(l) { Retire::Crowded } else { Retire::No }).collect();
         for (&(l, _), &cost) in found.pairs.iter().zip(&found.costs).filter(|((l, _), _)| !crowded(*l)) {

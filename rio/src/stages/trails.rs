@@ -89,8 +89,8 @@ impl ScanStage for TrailStage {
         if self.config.update && !observations.is_empty() {
             let (pose, noise) = (ctx.scan_pose()?, self.config.point_noise);
             let ext = ctx.blocks.extrinsics;
-            let mut model = TrailDistance::new(pose, ext, observations, self.config.range_sigma, noise)?;
-            model.probability = self.config.gate_probability;
+            let model = TrailDistance::new(pose, ext, observations, self.config.range_sigma, noise)?
+                .gated(self.config.gate_probability)?;
             report.updates = counts(&ctx.filter.update(&model)?);
         }
         let unmatched = free_points.iter().zip(&matched).filter(|(_, m)| !**m).map(|(p, _)| p.position);

@@ -3,7 +3,7 @@
 //! absolute height not at all: the pressure at the ground is unknown and drifts with the
 //! weather and the room, so the offset `b` (model.rs) starts at the first sample as
 //! `h − p_z`, correlated with the height it is anchored to, and then walks at
-//! `offset_drift` m/√s. The barometer holds the height where the radar has nothing
+//! `offset_drift_m_per_sqrt_s`. The barometer holds the height where the radar has nothing
 //! vertical to see, and gives way to it where the radar does.
 //!
 //! The samples are fused as means over `window_s` (window.rs): the white noise, learnt
@@ -45,7 +45,7 @@ pub struct BarometerConfig {
     pub correlated_sigma_m: f64,
     /// Random walk of the offset, m/√s. Default 0.02 (0.15 m in a minute): weather
     /// and the sensor's warming move a MEMS barometer's reference by decimetres over minutes.
-    pub offset_drift: f64,
+    pub offset_drift_m_per_sqrt_s: f64,
     /// Innovations beyond this many σ are down-weighted (Huber). Default 2.
     pub huber_k: f64,
     /// χ²₁ probability of the gate. Default 0.9999 (3.9 σ).
@@ -61,7 +61,7 @@ impl Default for BarometerConfig {
             sigma_m: 0.05,
             window_s: 0.2,
             correlated_sigma_m: 0.1,
-            offset_drift: 0.02,
+            offset_drift_m_per_sqrt_s: 0.02,
             huber_k: 2.0,
             gate_probability: 0.9999,
             reset_after_s: 2.0,
@@ -121,7 +121,7 @@ impl BarometerStage {
     fn drift(&mut self, filter: &mut Filter, offset: BlockId<f64>, t: Time) -> Result<()> {
         if let Some(last) = self.last_t {
             let dt = t.seconds_since(last).max(0.0);
-            let q = self.config.offset_drift.powi(2) * dt;
+            let q = self.config.offset_drift_m_per_sqrt_s.powi(2) * dt;
             if q > 0.0 {
                 filter.add_noise(offset, &DMatrix::from_element(1, 1, q))?;
             }

@@ -7,7 +7,7 @@
 //! Doppler stage found them) are there and their Dopplers are zero within the radar's
 //! own noise: `T = Σ dᵢ² / σ_D² ≤ χ²_n(rest_probability)`, with `σ_D` the Doppler noise
 //! the Doppler stage has learnt from the data (not floored at the configured σ, but at
-//! `resolution`). At rest `T` is χ²(n); moving at `v`, it grows by about `n |v|² / 3σ_D²`.
+//! `doppler_floor_m_s`). At rest `T` is χ²(n); moving at `v`, it grows by about `n |v|² / 3σ_D²`.
 //! So the test is as sharp as the radar: on exact Dopplers only a still radar passes, on
 //! a radar whose Dopplers are quantised to 0.125 m/s bins (TI's) a radar whose every
 //! radial speed rounds to zero. ekf_rio tests `|dᵢ| < 0.05 m/s` for 75 % of the points
@@ -30,6 +30,11 @@ use crate::estimator::{ScanData, ScanStage, StageContext, StageReport};
 use eskf::Result;
 use serde::{Deserialize, Serialize};
 
+/// `k` of the stillness test's `floor + k σ`: a window mean within 3σ of the common mean is
+/// still (a still IMU fails a window in about 1 of 370 per axis), as the sensors' rest
+/// detector tests its sub-windows (docs/imu.md, "Rest detection").
+const STILLNESS_SIGMAS: f64 = 3.0;
+
 /// `[zero_velocity]`: when a scan counts as at rest, and how certain that makes the velocity.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -41,9 +46,9 @@ pub struct ZeroVelocityConfig {
     /// Probability of the rest test (χ² of the Dopplers about zero). Default 0.99.
     pub rest_probability: f64,
     /// Floor of the learnt Doppler σ in the test, m/s. Default 0.001.
-    pub resolution: f64,
+    pub doppler_floor_m_s: f64,
     /// σ of the zero velocity, per axis, m/s. Default 0.025 (ekf_rio's).
-    pub sigma: f64,
+    pub sigma_m_s: f64,
     /// χ² probability of the update's gate. Default 0.99.
     pub gate_probability: f64,
     /// Radar-rest scans in a row whose IMU windows must agree. Default 15 (1 s at 15 Hz):
@@ -51,9 +56,9 @@ pub struct ZeroVelocityConfig {
     /// take-off or landing pass both tests for a fraction of one.
     pub still_scans: usize,
     /// Smallest shift of the mean specific force that is motion, m/s². Default 0.02.
-    pub accel_shift_floor: f64,
+    pub accel_shift_floor_m_s2: f64,
     /// Smallest shift of the mean angular rate that is motion, rad/s. Default 0.002.
-    pub gyro_shift_floor: f64,
+    pub gyro_shift_floor_rad_s: f64,
 }
 
 impl Default for ZeroVelocityConfig {
@@ -62,12 +67,12 @@ impl Default for ZeroVelocityConfig {
             enabled: true,
             min_points: 6,
             rest_probability: 0.99,
-            resolution: 0.001,
-            sigma: 0.025,
+            doppler_floor_m_s: 0.001,
+            sigma_m_s: 0.025,
             gate_probability: 0.99,
             still_scans: 15,
-            accel_shift_floor: 0.02,
-            gyro_shift_floor: 0.002,
+            accel_shift_floor_m_s2: 0.02,
+            gyro_shift_floor_rad_s: 0.002,
         }
     }
 }
@@ -82,7 +87,8 @@ pub struct ZeroVelocityStage {
 impl ZeroVelocityStage {
     pub fn new(config: ZeroVelocityConfig) -> Self {
         let c = &config;
-        let stillness = ImuStillness::new(c.still_scans, c.accel_shift_floor, c.gyro_shift_floor, 3.0);
+        let stillness =
+            ImuStillness::new(c.still_scans, c.accel_shift_floor_m_s2, c.gyro_shift_floor_rad_s, STILLNESS_SIGMAS);
         ZeroVelocityStage { config, stillness }
     }
 
@@ -93,7 +99,7 @@ impl ZeroVelocityStage {
         if n < c.min_points.max(1) {
             return false;
         }
-        let variance = sigma.unwrap_or(0.0).max(c.resolution).powi(2);
+        let variance = sigma.unwrap_or(0.0).max(c.doppler_floor_m_s).powi(2);
         let statistic = dopplers.iter().map(|d| d * d).sum::<f64>() / variance;
         statistic <= eskf::chi2::quantile_cached(c.rest_probability, n)
     }
@@ -115,8 +121,8 @@ impl ScanStage for ZeroVelocityStage {
         };
         report.set("at_rest", f64::from(u8::from(rest)));
         if rest {
-            let mut model = ZeroVelocity::new(ctx.blocks.imu.velocity, self.config.sigma)?;
-            model.probability = self.config.gate_probability;
+            let model = ZeroVelocity::new(ctx.blocks.imu.velocity, self.config.sigma_m_s)?
+                .gated(self.config.gate_probability)?;
             report.updates = super::counts(&ctx.filter.update(&model)?);
         }
         Ok(())

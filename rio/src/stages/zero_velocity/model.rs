@@ -11,8 +11,10 @@ pub struct ZeroVelocity {
     pub velocity: BlockId<Vector3<f64>>,
     /// σ per axis, m/s.
     pub sigma: f64,
-    pub probability: f64,
+    probability: f64,
 }
+
+crate::models::gated_model!(ZeroVelocity);
 
 impl ZeroVelocity {
     /// Fails if `sigma` is not positive and finite.
@@ -40,5 +42,21 @@ impl MeasurementModel for ZeroVelocity {
 
     fn gating(&self) -> Gating {
         Gating::PerGroup { probability: self.probability }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_model_is_gated_in_its_construction_and_a_bad_probability_is_an_error() {
+        let mut filter = eskf::Filter::new();
+        let v = filter.add_block("velocity", Vector3::zeros(), &[1.0; 3]).unwrap();
+        let model = ZeroVelocity::new(v, 0.025).unwrap();
+        assert_eq!(model.gate_probability(), DEFAULT_GATE_PROBABILITY);
+        assert_eq!(model.clone().gated(0.95).unwrap().gate_probability(), 0.95);
+        let e = model.gated(99.0).unwrap_err();
+        assert!(e.to_string().contains("99"), "{e}");
     }
 }
