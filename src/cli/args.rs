@@ -121,7 +121,7 @@ pub struct MontecarloArgs {
     #[arg(long, value_name = "S1,S2,...", value_delimiter = ',', value_parser = parse_noise_scale)]
     pub noise_scale: Vec<f64>,
     /// Start every run's extrinsics M metres and DEG degrees per axis off the truth (as
-    /// rio/tests/calibration_convergence.rs: translation minus (M, M, M), rotation by Euler
+    /// rio/tests/integration/calibration_convergence.rs: translation minus (M, M, M), rotation by Euler
     /// angles (DEG, DEG, DEG)), the calibration prior loosened to σ = M and DEG.
     /// Default: start at the true extrinsics.
     #[arg(long, value_name = "M,DEG", value_parser = parse_calibration_offset)]

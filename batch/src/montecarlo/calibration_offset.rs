@@ -1,5 +1,5 @@
 //! `rio montecarlo --calibration-offset M,DEG`: every run starts the estimator's extrinsics
-//! off the truth, as rio/tests/calibration_convergence.rs does, so the calibration error of a
+//! off the truth, as rio/tests/integration/calibration_convergence.rs does, so the calibration error of a
 //! noise sweep shows whether online calibration converges (docs/montecarlo.md).
 
 use nalgebra::{UnitQuaternion, Vector3};
@@ -38,7 +38,7 @@ impl CalibrationOffset {
         Ok(CalibrationOffset { translation_m, rotation_deg })
     }
 
-    /// The truth moved by the offset, in the direction of rio/tests/calibration_convergence.rs:
+    /// The truth moved by the offset, in the direction of rio/tests/integration/calibration_convergence.rs:
     /// translation `t − (M, M, M)`, rotation `R(DEG, DEG, DEG) · R_IR` with `R(roll, pitch,
     /// yaw)` nalgebra's Euler angles, so every axis and the coupling between them is off.
     pub fn apply(&self, truth: &Extrinsics) -> Extrinsics {

@@ -3,11 +3,9 @@
 //! removes the errors-in-variables attenuation the plain least squares has and that its
 //! covariance matches the scatter of its estimates.
 
-mod models_support;
-
+use crate::models_support::*;
 use eskf::strategies::{vector3, FilterSpec};
 use eskf::{check_jacobians, Filter, FilterError, MeasurementModel};
-use models_support::*;
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
 use rio::doppler::noise_level::{DopplerNoiseLevel, ScanResiduals};

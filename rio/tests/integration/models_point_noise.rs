@@ -1,10 +1,8 @@
 //! The shared point covariance and the extrinsics helper.
 
-mod models_support;
-
+use crate::models_support::*;
 use eskf::strategies::vector3;
 use eskf::Filter;
-use models_support::*;
 use nalgebra::{Matrix3, Vector3};
 use proptest::prelude::*;
 use rio::models::{spherical_point_covariance, Calibration, PointNoise, RadarExtrinsics, SphericalSigmas};

@@ -18,7 +18,7 @@ fn height_rms(sim: &rio_sim::Simulation, config: &RioConfig) -> f64 {
 
 #[test]
 fn the_barometer_at_least_halves_the_height_error_in_a_corridor() {
-    let scene = SimConfig::from_toml_str(include_str!("../../examples/scenarios/corridor.toml")).unwrap();
+    let scene = SimConfig::from_toml_str(include_str!("../../../examples/scenarios/corridor.toml")).unwrap();
     for seed in [1, 2] {
         let sim = simulate(&SimConfig { seed, ..scene.clone() }).unwrap();
         assert!(!sim.baro.is_empty(), "the corridor scene simulates a barometer");

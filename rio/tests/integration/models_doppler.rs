@@ -1,11 +1,9 @@
 //! The Doppler velocity model (eq. 7): Jacobians over random states, noise-free
 //! exactness against an independent kinematic computation, and the sign convention.
 
-mod models_support;
-
+use crate::models_support::*;
 use eskf::strategies::{vector3, FilterSpec};
 use eskf::{check_jacobians, Filter, FilterError, MeasurementModel, So3};
-use models_support::*;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 use rio::models::{Calibration, DopplerVelocity, RadarExtrinsics, MIN_RANGE};

@@ -1,11 +1,9 @@
 //! The barometer stage's height model (rio::stages::barometer): its Jacobians over random
 //! states, and its residual.
 
-mod models_support;
-
+use crate::models_support::*;
 use eskf::strategies::FilterSpec;
 use eskf::{check_jacobians, MeasurementModel};
-use models_support::*;
 use proptest::prelude::*;
 use rio::stages::barometer::BaroHeight;
 

@@ -4,11 +4,9 @@
 //! prediction against isometry compositions; its covariance against `J P Jᵀ` built from
 //! the checker's own numerical Jacobians.
 
-mod models_support;
-
+use crate::models_support::*;
 use eskf::strategies::FilterSpec;
 use eskf::{check_jacobians, MeasurementModel};
-use models_support::*;
 use nalgebra::{Point3, Vector3};
 use proptest::prelude::*;
 use rio::models::{ObservedPoint, PointInRadarFrame, PoseBlocks, RadarGeometry};

@@ -1,8 +1,7 @@
 //! The example filter's measurement model passes the framework's Jacobian checker
 //! over random poses and lever arms: what every plug-in author writes for a model.
 
-#[path = "../examples/mocap_imu/marker_position.rs"]
-mod marker_position;
+use crate::marker_position;
 
 use eskf::strategies::{unit_quaternion, vector3};
 use eskf::{check_jacobians, CheckOptions, Filter};

@@ -1,7 +1,6 @@
 //! The dataset directory: round trip, a third-party recording, and bad input.
 
-mod common;
-use common::*;
+use crate::common::*;
 use sensors::io::*;
 use sensors::{Record, Time};
 use std::fs;

@@ -1,11 +1,9 @@
 //! The landmark-distance model (eqs. 4, 6): Jacobians over random states and
 //! landmarks, and noise-free exactness against isometry compositions.
 
-mod models_support;
-
+use crate::models_support::*;
 use eskf::strategies::{vector3, FilterSpec};
 use eskf::{check_jacobians, FilterError, MeasurementModel};
-use models_support::*;
 use nalgebra::{Point3, Vector3};
 use proptest::prelude::*;
 use rio::models::{LandmarkDistance, LandmarkObservation};

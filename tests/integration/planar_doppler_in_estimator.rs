@@ -5,10 +5,8 @@
 //! scan; and its model's Jacobians hold on the estimator's own state, where clones and
 //! the radar time-offset block sit beside the blocks it reads.
 
-#[path = "../examples/planar_radar/planar_doppler.rs"]
-mod planar_doppler;
-#[path = "../examples/planar_radar/planar_doppler_stage.rs"]
-mod planar_doppler_stage;
+use crate::planar_doppler;
+use crate::planar_doppler_stage;
 
 use eskf::{check_jacobians, CheckOptions, Time};
 use nalgebra::{UnitQuaternion, Vector3};

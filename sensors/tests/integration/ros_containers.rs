@@ -1,8 +1,7 @@
 //! ROS 1 bags and MCAP files written by our writers with the real layouts, read back;
 //! the same content from a directory, a bag and an MCAP file gives identical streams.
 
-mod common;
-use common::*;
+use crate::common::*;
 use sensors::io::pointcloud2::*;
 use sensors::io::ros::msgs::{encode_header, encode_pointcloud2, Header, MsgKind};
 use sensors::io::ros::wire::{Dialect, Encoder};

@@ -1,14 +1,12 @@
 //! The sparse-aware covariance operations agree with the dense textbook
-//! versions (tests/support/dense.rs) to 1e-9, over random layouts.
+//! versions (support/dense.rs) to 1e-9, over random layouts.
 
-mod support;
-
+use crate::support::dense;
 use eskf::strategies::{random_filter, FilterSpec, RandomFilter};
 use eskf::{Filter, FilterOptions, Gating, Linearization, UpdateForm};
 use faer::Mat;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
-use support::dense;
 
 const TOL: f64 = 1e-9;
 

@@ -1,7 +1,6 @@
 //! ROS 2 bag directories: metadata.yaml and MCAP files (split in time) read as one stream.
 
-mod common;
-use common::*;
+use crate::common::*;
 use sensors::io::*;
 use sensors::{Extrinsics, Record, Time};
 use std::fs;

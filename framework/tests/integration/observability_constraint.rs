@@ -2,13 +2,11 @@
 //! unobservable directions N, N follows every layout change as a dense reference
 //! computes it, and switched off (or with N = 0) nothing changes, bit for bit.
 
-mod support;
-
+use crate::support::dense;
 use eskf::strategies::{random_filter, FilterSpec, RandomFilter};
 use eskf::{AnyBlockId, Filter, FilterOptions, Gating, Linearization, ProcessModel, Result, State, Transition};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use proptest::prelude::*;
-use support::dense;
 
 fn cases() -> ProptestConfig {
     ProptestConfig::with_cases(if std::env::var("CI").is_ok() { 48 } else { 192 })

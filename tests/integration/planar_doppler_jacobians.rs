@@ -3,8 +3,7 @@
 //! and fixed; its prediction against an independent rigid-body computation for points
 //! at zero elevation; and its elevation noise against a numerical integral.
 
-#[path = "../examples/planar_radar/planar_doppler.rs"]
-mod planar_doppler;
+use crate::planar_doppler;
 
 use eskf::strategies::{unit_quaternion, vector3};
 use eskf::{check_jacobians, CheckOptions, Filter, MeasurementModel, Noise};

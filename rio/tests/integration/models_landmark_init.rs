@@ -2,11 +2,9 @@
 //! measurement model whose residual is −l(x)), exactness against isometries, and the
 //! covariance the filter's augmentation produces with it.
 
-mod models_support;
-
+use crate::models_support::*;
 use eskf::strategies::FilterSpec;
 use eskf::{check_jacobians, Filter, LandmarkPool, Linearization, MeasurementModel, Result, State};
-use models_support::*;
 use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 use rio::models::{initialize_landmark, Calibration, PointNoise, PoseBlocks, RadarExtrinsics, SphericalSigmas};

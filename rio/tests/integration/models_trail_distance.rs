@@ -1,11 +1,9 @@
 //! The trail-distance model (eqs. 3, 5): Jacobians over random states and clone sets,
 //! noise-free exactness against isometry compositions, and the past point's noise.
 
-mod models_support;
-
+use crate::models_support::*;
 use eskf::strategies::FilterSpec;
 use eskf::{check_jacobians, FilterError, MeasurementModel, Noise};
-use models_support::*;
 use nalgebra::{Matrix1x3, Point3, Vector3};
 use proptest::prelude::*;
 use rio::models::{PointNoise, PoseBlocks, SphericalSigmas, TrailDistance, TrailObservation};
