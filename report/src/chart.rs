@@ -158,6 +158,9 @@ impl Chart {
         let mut encoder = png::Encoder::new(&mut out, w, h);
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);
+        // Plots are flat colours: the fast (fdeflate) mode compresses them nearly as well as
+        // the default at a fraction of its time, which was most of the time writing plots.
+        encoder.set_compression(png::Compression::Fast);
         let mut writer = encoder.write_header().map_err(|e| failed(&e))?;
         writer.write_image_data(&rgb).map_err(|e| failed(&e))?;
         writer.finish().map_err(|e| failed(&e))?;

@@ -41,6 +41,7 @@ pub struct StatesCsvWriter {
     out: csv::Writer<File>,
     with_extrinsics: bool,
     n_cov: usize,
+    float: ryu::Buffer,
 }
 
 impl StatesCsvWriter {
@@ -58,7 +59,7 @@ impl StatesCsvWriter {
         }
         header.extend(covariance_names.iter().map(|n| format!("var_{n}")));
         out.write_record(&header).map_err(|e| WriteError::new(&path, e))?;
-        Ok(StatesCsvWriter { path, out, with_extrinsics, n_cov: covariance_names.len() })
+        Ok(StatesCsvWriter { path, out, with_extrinsics, n_cov: covariance_names.len(), float: ryu::Buffer::new() })
     }
 
     pub fn write(&mut self, r: &StateRow) -> Result<(), WriteError> {
@@ -80,18 +81,24 @@ impl StatesCsvWriter {
             ));
         }
         let q = r.orientation.as_ref();
-        let mut f: Vec<String> = vec![r.t.to_string()];
-        let mut push = |v: f64| f.push(format!("{v:?}"));
-        r.position.iter().chain(r.velocity.iter()).for_each(|v| push(*v));
-        [q.i, q.j, q.k, q.w].into_iter().for_each(&mut push);
-        r.accel_bias.iter().chain(r.gyro_bias.iter()).for_each(|v| push(*v));
-        if let Some(e) = &r.extrinsics {
-            let eq = e.rotation.as_ref();
-            e.translation.iter().for_each(|v| push(*v));
-            [eq.i, eq.j, eq.k, eq.w].into_iter().for_each(&mut push);
+        let base = r.position.iter().chain(&r.velocity).copied().chain([q.i, q.j, q.k, q.w]);
+        let biases = r.accel_bias.iter().chain(&r.gyro_bias).copied();
+        let extrinsics = r.extrinsics.iter().flat_map(|e| {
+            let (t, eq) = (&e.translation, e.rotation.as_ref());
+            [t.x, t.y, t.z, eq.i, eq.j, eq.k, eq.w]
+        });
+        let values = base.chain(biases).chain(extrinsics).chain(r.covariance_diagonal.iter().copied());
+        self.write_row(&r.t.to_string(), values).map_err(|e| WriteError::new(&self.path, e))
+    }
+
+    /// One record, the floats in their shortest round-trip form (ryu: the writer runs once
+    /// per IMU sample of a flight, and `format!` per field was most of its time).
+    fn write_row(&mut self, t: &str, values: impl Iterator<Item = f64>) -> csv::Result<()> {
+        self.out.write_field(t)?;
+        for v in values {
+            self.out.write_field(self.float.format(v))?;
         }
-        r.covariance_diagonal.iter().for_each(|v| push(*v));
-        self.out.write_record(&f).map_err(|e| WriteError::new(&self.path, e))
+        self.out.write_record(None::<&[u8]>)
     }
 
     pub fn finish(mut self) -> Result<(), WriteError> {

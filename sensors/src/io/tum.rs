@@ -86,13 +86,15 @@ pub fn read_tum(path: impl AsRef<Path>) -> Result<Vec<StampedPose>, ReadError> {
 pub struct TumWriter {
     path: PathBuf,
     out: BufWriter<File>,
+    /// Shortest round-trip floats, without a `format!` per field.
+    float: ryu::Buffer,
 }
 
 impl TumWriter {
     pub fn create(path: impl AsRef<Path>) -> Result<Self, WriteError> {
         let path = path.as_ref().to_path_buf();
         let f = File::create(&path).map_err(|e| WriteError::new(&path, e))?;
-        let mut w = TumWriter { path, out: BufWriter::new(f) };
+        let mut w = TumWriter { path, out: BufWriter::new(f), float: ryu::Buffer::new() };
         w.out
             .write_all(b"# t x y z qx qy qz qw (pose of the IMU frame in the world frame)\n")
             .map_err(|e| WriteError::new(&w.path, e))?;
@@ -101,12 +103,13 @@ impl TumWriter {
 
     pub fn write(&mut self, p: &StampedPose) -> Result<(), WriteError> {
         let q = p.orientation.as_ref();
-        writeln!(
-            self.out,
-            "{} {:?} {:?} {:?} {:?} {:?} {:?} {:?}",
-            p.t, p.position.x, p.position.y, p.position.z, q.i, q.j, q.k, q.w
-        )
-        .map_err(|e| WriteError::new(&self.path, e))
+        let mut line = p.t.to_string();
+        for v in [p.position.x, p.position.y, p.position.z, q.i, q.j, q.k, q.w] {
+            line.push(' ');
+            line.push_str(self.float.format(v));
+        }
+        line.push('\n');
+        self.out.write_all(line.as_bytes()).map_err(|e| WriteError::new(&self.path, e))
     }
 
     pub fn finish(mut self) -> Result<(), WriteError> {
