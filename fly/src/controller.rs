@@ -3,6 +3,7 @@
 //!
 //! It sees only a [`ControlState`], which the closed loop fills from the estimator's output.
 
+use super::error::{FlyConfigError, Section};
 use super::quadrotor::{MotorCommand, QuadrotorParams};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use sensors::imu::GRAVITY;
@@ -55,28 +56,29 @@ impl Default for Gains {
 }
 
 impl Gains {
-    pub fn validate(&self) -> Result<(), String> {
-        let all = self
-            .position
-            .iter()
-            .chain(&self.velocity)
-            .chain(&self.attitude)
-            .chain(&self.rate)
-            .chain(&self.max_rate_rad_s)
-            .chain(&self.max_acceleration_m_s2);
-        if !all.into_iter().all(|x| x.is_finite() && *x > 0.0) {
-            return Err("gains: position, velocity, attitude, rate gains and limits must be positive".into());
+    /// Checks every gain and limit; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), FlyConfigError> {
+        let s = Section("gains");
+        let positive: [(&'static str, &[f64]); 6] = [
+            ("position", &self.position),
+            ("velocity", &self.velocity),
+            ("attitude", &self.attitude),
+            ("rate", &self.rate),
+            ("max_rate_rad_s", &self.max_rate_rad_s),
+            ("max_acceleration_m_s2", &self.max_acceleration_m_s2),
+        ];
+        for (name, values) in positive {
+            for &x in values {
+                s.check(x.is_finite() && x > 0.0, name, "positive", x)?;
+            }
         }
-        if !(self.integral.iter().all(|x| x.is_finite() && *x >= 0.0)
-            && self.integral_limit_m_s2 >= 0.0
-            && self.integral_zone_m >= 0.0)
-        {
-            return Err("gains: integral gains, limit and zone must be non-negative".into());
+        for &x in &self.integral {
+            s.check(x.is_finite() && x >= 0.0, "integral", "non-negative", x)?;
         }
-        if !(self.max_tilt_deg > 0.0 && self.max_tilt_deg < 80.0) {
-            return Err("gains: max_tilt_deg must be in (0, 80)".into());
-        }
-        Ok(())
+        s.check(self.integral_limit_m_s2 >= 0.0, "integral_limit_m_s2", "non-negative", self.integral_limit_m_s2)?;
+        s.check(self.integral_zone_m >= 0.0, "integral_zone_m", "non-negative", self.integral_zone_m)?;
+        let tilt = self.max_tilt_deg;
+        s.check(tilt > 0.0 && tilt < 80.0, "max_tilt_deg", "in (0, 80)", tilt)
     }
 }
 
@@ -131,7 +133,7 @@ pub struct Controller {
 
 impl Controller {
     /// A controller for a vehicle of `params` (its model: mass, inertia, drag).
-    pub fn new(gains: Gains, params: &QuadrotorParams) -> Result<Self, String> {
+    pub fn new(gains: Gains, params: &QuadrotorParams) -> Result<Self, FlyConfigError> {
         gains.validate()?;
         params.validate()?;
         Ok(Controller {

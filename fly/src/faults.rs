@@ -2,6 +2,7 @@
 //! driver hiccup), IMU sample intervals that jitter, and scans that reach the estimator
 //! late (processing and transport delay), now and then very late.
 
+use super::error::{FlyConfigError, Section};
 use rio_sim::rng::SimRng;
 use serde::{Deserialize, Serialize};
 
@@ -54,30 +55,23 @@ impl FaultConfig {
         }
     }
 
-    pub fn validate(&self) -> Result<(), String> {
-        if !(0.0..1.0).contains(&self.drop_rate) {
-            return Err(format!("faults: drop_rate must be in [0, 1), got {}", self.drop_rate));
-        }
-        if !(self.burst_rate_hz.is_finite() && self.burst_rate_hz >= 0.0 && self.burst_rate_hz <= 10.0) {
-            return Err("faults: burst_rate_hz must be in [0, 10]".into());
-        }
+    /// Checks every setting; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), FlyConfigError> {
+        let s = Section("faults");
+        s.check((0.0..1.0).contains(&self.drop_rate), "drop_rate", "in [0, 1)", self.drop_rate)?;
+        let b = self.burst_rate_hz;
+        s.check((0.0..=10.0).contains(&b), "burst_rate_hz", "in [0, 10]", b)?;
         let ordered = |r: [f64; 2], max: f64| r[0].is_finite() && r[0] >= 0.0 && r[1] >= r[0] && r[1] <= max;
-        if !ordered(self.burst_duration_s, 60.0) {
-            return Err("faults: burst_duration_s must be [min, max] with 0 <= min <= max <= 60".into());
-        }
-        if !ordered(self.scan_delay_s, 10.0) {
-            return Err("faults: scan_delay_s must be [min, max] with 0 <= min <= max <= 10".into());
-        }
-        if !(0.0..=0.15).contains(&self.imu_jitter) {
-            return Err("faults: imu_jitter must be in [0, 0.15] (a share of the IMU interval)".into());
-        }
-        if !((0.0..=1.0).contains(&self.delay_spike_probability)
-            && self.spike_delay_s.is_finite()
-            && (0.0..=10.0).contains(&self.spike_delay_s))
-        {
-            return Err("faults: delay_spike_probability in [0, 1] and spike_delay_s in [0, 10]".into());
-        }
-        Ok(())
+        let d = self.burst_duration_s;
+        s.check_interval(ordered(d, 60.0), "burst_duration_s", "[min, max] with 0 <= min <= max <= 60", d)?;
+        let d = self.scan_delay_s;
+        s.check_interval(ordered(d, 10.0), "scan_delay_s", "[min, max] with 0 <= min <= max <= 10", d)?;
+        let j = self.imu_jitter;
+        s.check((0.0..=0.15).contains(&j), "imu_jitter", "in [0, 0.15] (a share of the IMU interval)", j)?;
+        let p = self.delay_spike_probability;
+        s.check((0.0..=1.0).contains(&p), "delay_spike_probability", "in [0, 1]", p)?;
+        let d = self.spike_delay_s;
+        s.check(d.is_finite() && (0.0..=10.0).contains(&d), "spike_delay_s", "in [0, 10]", d)
     }
 }
 

@@ -7,6 +7,7 @@
 //! its own instant.
 
 use super::controller::{ControlState, Controller, Gains, Setpoint};
+use super::error::{FlyConfigError, FlyError, Section};
 use super::faults::{FaultConfig, FaultInjector, ScanFate};
 use super::mission::{LandingConfig, Mission, Phase};
 use super::observer::{Observer, StateEstimate};
@@ -67,28 +68,26 @@ impl Default for FlyConfig {
 }
 
 impl FlyConfig {
-    pub fn validate(&self) -> Result<(), String> {
-        self.sim.validate().map_err(|e| e.to_string())?;
+    /// Checks every setting; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), FlyConfigError> {
+        self.sim.validate()?;
         self.quadrotor.validate()?;
         self.gains.validate()?;
         self.landing.validate()?;
         self.faults.validate()?;
-        if !(self.physics_rate_hz >= 100.0 && self.physics_rate_hz <= 100_000.0) {
-            return Err("physics_rate_hz must be in [100, 100000]".into());
-        }
-        if self.physics_rate_hz < self.sim.imu.rate_hz {
-            return Err("physics_rate_hz must be at least the IMU rate".into());
-        }
-        if !(self.max_scan_delay_s.is_finite() && (0.0..=2.0).contains(&self.max_scan_delay_s)) {
-            return Err("max_scan_delay_s must be in [0, 2] s".into());
-        }
-        if !(self.init_after_s >= 0.5 && self.init_after_s + 0.2 <= self.sim.mission.rest_s) {
-            return Err("init_after_s must be at least 0.5 s and end 0.2 s before take-off (mission.rest_s)".into());
-        }
-        if let Some(s) = self.stop_after_s {
-            if !(s.is_finite() && s > self.init_after_s) {
-                return Err("stop_after_s must be after init_after_s".into());
-            }
+        let s = Section("");
+        let rate = self.physics_rate_hz;
+        s.check((100.0..=100_000.0).contains(&rate), "physics_rate_hz", "in [100, 100000]", rate)?;
+        let imu = self.sim.imu.rate_hz;
+        s.check(rate >= imu, "physics_rate_hz", format!("at least the IMU rate ({imu} Hz)"), rate)?;
+        let delay = self.max_scan_delay_s;
+        s.check(delay.is_finite() && (0.0..=2.0).contains(&delay), "max_scan_delay_s", "in [0, 2] s", delay)?;
+        let (init, rest) = (self.init_after_s, self.sim.mission.rest_s);
+        let before_takeoff = format!("at least 0.5 s and end 0.2 s before take-off (mission.rest_s = {rest} s)");
+        s.check(init >= 0.5 && init + 0.2 <= rest, "init_after_s", before_takeoff, init)?;
+        if let Some(stop) = self.stop_after_s {
+            let after = format!("after init_after_s ({init} s)");
+            s.check(stop.is_finite() && stop > init, "stop_after_s", after, stop)?;
         }
         Ok(())
     }
@@ -189,7 +188,7 @@ const INTEGRATOR_DELAY_S: f64 = 1.5;
 
 /// Flies one mission; `progress(seconds_flown)` is called about once per simulated second.
 /// Errors are bad settings or an estimator failure; losing the vehicle is an [`Outcome`].
-pub fn fly(cfg: &FlyConfig, progress: &mut dyn FnMut(f64)) -> Result<FlightResult, String> {
+pub fn fly(cfg: &FlyConfig, progress: &mut dyn FnMut(f64)) -> Result<FlightResult, FlyError> {
     cfg.validate()?;
     let began = std::time::Instant::now();
     let mission = Mission::new(&cfg.sim.mission, &cfg.landing)?;
@@ -307,7 +306,7 @@ pub fn fly(cfg: &FlyConfig, progress: &mut dyn FnMut(f64)) -> Result<FlightResul
                 }
             }
             match observer.as_mut() {
-                Some(o) => o.push_imu(sample).map_err(|e| format!("estimator: {e}"))?,
+                Some(o) => o.push_imu(sample)?,
                 None => {
                     rest_samples.push(sample);
                     if t_ns >= init_ns {
@@ -318,13 +317,12 @@ pub fn fly(cfg: &FlyConfig, progress: &mut dyn FnMut(f64)) -> Result<FlightResul
                             start_wp.yaw,
                             &extrinsics,
                             cfg.max_scan_delay_s,
-                        )
-                        .map_err(|e| format!("estimator: {e}"))?;
+                        )?;
                         // Feed the rest samples after the initialisation instant.
                         let mut o = o;
                         let t0 = o.start_time();
                         for s in rest_samples.iter().filter(|s| s.t > t0) {
-                            o.push_imu(*s).map_err(|e| format!("estimator: {e}"))?;
+                            o.push_imu(*s)?;
                         }
                         observer = Some(o);
                     }
@@ -343,7 +341,7 @@ pub fn fly(cfg: &FlyConfig, progress: &mut dyn FnMut(f64)) -> Result<FlightResul
                 (_, Some(_), _) => MotorCommand::Disarmed,
                 (Phase::Ground, _, _) if t >= mission.takeoff_time() - ARM_LEAD_S => MotorCommand::Idle,
                 (Phase::Ground, _, _) => MotorCommand::Disarmed,
-                (_, None, None) => return Err("the estimator did not start before take-off".into()),
+                (_, None, None) => return Err(FlyError::NotStarted),
                 (_, None, Some(e)) => {
                     let x = ControlState { p: e.state.p, v: e.state.v, q: e.state.q, w: e.angular_velocity };
                     let dt = last_control_ns.map_or(imu_nominal_s, |p| (t_ns - p) as f64 * 1e-9);

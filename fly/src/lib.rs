@@ -9,6 +9,7 @@
 //! ```
 
 pub mod controller;
+pub mod error;
 pub mod faults;
 pub mod flight;
 pub mod metrics;
@@ -18,6 +19,7 @@ pub mod quadrotor;
 pub mod report;
 
 pub use controller::{ControlState, Controller, Gains, Setpoint};
+pub use error::{FlyConfigError, FlyError};
 pub use faults::{FaultConfig, FaultInjector, ScanFate};
 pub use flight::{fly, FlightResult, FlightStats, FlyConfig, LogRow, Outcome};
 pub use metrics::{mission_metrics, MissionMetrics};

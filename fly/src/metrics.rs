@@ -1,6 +1,7 @@
 //! The figures of a flown mission: the paper's table I (distance, norm of the MAE, final
 //! drift; docs/evaluation.md) for the estimator, and the controller's tracking error.
 
+use super::error::FlyError;
 use super::flight::FlightResult;
 use super::mission::Phase;
 use eskf::Time;
@@ -65,7 +66,7 @@ fn rms_and_max(errors: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 /// The metrics of `flight`; `Err` if the estimator never produced an output.
-pub fn mission_metrics(flight: &FlightResult) -> Result<MissionMetrics, String> {
+pub fn mission_metrics(flight: &FlightResult) -> Result<MissionMetrics, FlyError> {
     let to_ns = |t: f64| Time((t * 1e9).round() as i64);
     let (mut est, mut truth) = (Vec::new(), Vec::new());
     for r in &flight.log {
@@ -74,8 +75,7 @@ pub fn mission_metrics(flight: &FlightResult) -> Result<MissionMetrics, String> 
             truth.push(StampedPose { t: to_ns(r.t), position: r.true_p, orientation: r.true_q });
         }
     }
-    let m = evaluate(&est, &truth, &EvalOptions { rpe_deltas_m: vec![], ..EvalOptions::default() })
-        .map_err(|e| format!("evaluation: {e}"))?;
+    let m = evaluate(&est, &truth, &EvalOptions { rpe_deltas_m: vec![], ..EvalOptions::default() })?;
     let flying: Vec<_> = flight.log.iter().filter(|r| r.phase == Phase::Flying).collect();
     let (true_rmse, true_max) = rms_and_max(flying.iter().map(|r| (r.true_p - r.setpoint.p).norm()));
     let (est_rmse, est_max) =

@@ -5,6 +5,7 @@
 //! ([`FlatTrajectory`]), so every step between waypoints is flyable.
 
 use super::controller::Setpoint;
+use super::error::{FlyConfigError, Section};
 use rio_sim::scenario::{MAX_HORIZONTAL_STEP_M, MAX_VERTICAL_STEP_M};
 use rio_sim::{FlatTrajectory, MissionConfig, Waypoint};
 use sensors::trajectory::Trajectory;
@@ -42,21 +43,20 @@ impl Default for LandingConfig {
 }
 
 impl LandingConfig {
-    pub fn validate(&self) -> Result<(), String> {
-        if !(self.approach_height_m > 0.0 && self.approach_height_m <= MAX_VERTICAL_STEP_M) {
-            return Err(format!("landing: approach_height_m must be in (0, {MAX_VERTICAL_STEP_M}]"));
+    /// Checks every setting; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), FlyConfigError> {
+        let s = Section("landing");
+        let h = self.approach_height_m;
+        s.check(h > 0.0 && h <= MAX_VERTICAL_STEP_M, "approach_height_m", format!("in (0, {MAX_VERTICAL_STEP_M}]"), h)?;
+        let v = self.descent_speed_m_s;
+        s.check(v > 0.0 && v <= 1.0, "descent_speed_m_s", "in (0, 1]", v)?;
+        let share = self.landed_thrust_share;
+        s.check(share > 0.0 && share < 1.0, "landed_thrust_share", "in (0, 1)", share)?;
+        for (name, t) in [("detect_s", self.detect_s), ("timeout_s", self.timeout_s), ("settle_s", self.settle_s)] {
+            s.check(t.is_finite() && t >= 0.0, name, "non-negative", t)?;
         }
-        if !(self.descent_speed_m_s > 0.0 && self.descent_speed_m_s <= 1.0) {
-            return Err("landing: descent_speed_m_s must be in (0, 1]".into());
-        }
-        if !(self.landed_thrust_share > 0.0 && self.landed_thrust_share < 1.0) {
-            return Err("landing: landed_thrust_share must be in (0, 1)".into());
-        }
-        let times = [self.detect_s, self.timeout_s, self.settle_s];
-        if !times.iter().all(|t| t.is_finite() && *t >= 0.0) || self.timeout_s <= self.detect_s {
-            return Err("landing: times must be non-negative and timeout_s longer than detect_s".into());
-        }
-        Ok(())
+        let longer = format!("longer than detect_s ({} s)", self.detect_s);
+        s.check(self.timeout_s > self.detect_s, "timeout_s", longer, self.timeout_s)
     }
 }
 
@@ -81,16 +81,16 @@ pub struct Mission {
 }
 
 /// Checks the paper's limits between consecutive waypoints (section V-B).
-pub fn check_spacing(waypoints: &[Waypoint]) -> Result<(), String> {
+pub fn check_spacing(waypoints: &[Waypoint]) -> Result<(), FlyConfigError> {
     for (i, w) in waypoints.windows(2).enumerate() {
         let d = w[1].position - w[0].position;
         if d.xy().norm() > MAX_HORIZONTAL_STEP_M + 1e-9 || d.z.abs() > MAX_VERTICAL_STEP_M + 1e-9 {
-            return Err(format!(
-                "waypoints {i} -> {}: step of {:.3} m horizontally, {:.3} m vertically (limits {MAX_HORIZONTAL_STEP_M} m, {MAX_VERTICAL_STEP_M} m)",
-                i + 1,
-                d.xy().norm(),
-                d.z.abs()
-            ));
+            return Err(FlyConfigError::WaypointStep {
+                from: i,
+                to: i + 1,
+                horizontal_m: d.xy().norm(),
+                vertical_m: d.z.abs(),
+            });
         }
     }
     Ok(())
@@ -98,11 +98,11 @@ pub fn check_spacing(waypoints: &[Waypoint]) -> Result<(), String> {
 
 impl Mission {
     /// The default pattern of `cfg` (flown `cfg.laps` times), then the landing approach.
-    pub fn new(cfg: &MissionConfig, landing: &LandingConfig) -> Result<Self, String> {
+    pub fn new(cfg: &MissionConfig, landing: &LandingConfig) -> Result<Self, FlyConfigError> {
         cfg.validate()?;
         landing.validate()?;
         let mut waypoints = cfg.waypoints();
-        let last = *waypoints.last().ok_or("mission: no waypoints")?;
+        let last = *waypoints.last().ok_or(FlyConfigError::NoWaypoints)?;
         let start = waypoints[0];
         // Back above the start (the pattern ends there), down to the approach height.
         let mut approach = start;
@@ -179,7 +179,9 @@ mod tests {
         let sp = m.setpoint(m.landing_time() + 2.0);
         assert!((sp.p.z - (0.3 - 0.5)).abs() < 1e-9 && (sp.v.z + 0.25).abs() < 1e-12);
         let far = [Waypoint::new(0.0, 0.0, 0.0, 0.0), Waypoint::new(0.5, 0.0, 0.0, 0.0)];
-        assert!(check_spacing(&far).unwrap_err().contains("0.500 m horizontally"));
+        let e = check_spacing(&far).unwrap_err();
+        assert!(matches!(e, FlyConfigError::WaypointStep { from: 0, to: 1, .. }), "{e}");
+        assert!(e.to_string().contains("0.500 m horizontally"), "{e}");
         let tall = [Waypoint::new(0.0, 0.0, 0.0, 0.0), Waypoint::new(0.0, 0.0, 1.2, 0.0)];
         assert!(check_spacing(&tall).is_err());
         assert!(Mission::new(

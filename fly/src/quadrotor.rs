@@ -4,6 +4,7 @@
 //! The body frame is the IMU frame (x forward, y left, z up; docs/conventions.md) and the
 //! centre of mass is at the IMU origin, so the simulated IMU reads the body's own motion.
 
+use super::error::{FlyConfigError, Section};
 use nalgebra::{Matrix4, UnitQuaternion, Vector3, Vector4};
 use sensors::imu::GRAVITY;
 use sensors::trajectory::Kinematics;
@@ -53,30 +54,36 @@ impl Default for QuadrotorParams {
 }
 
 impl QuadrotorParams {
-    pub fn validate(&self) -> Result<(), String> {
-        let positive = [
-            self.mass_kg,
-            self.inertia_kg_m2[0],
-            self.inertia_kg_m2[1],
-            self.inertia_kg_m2[2],
-            self.arm_m,
-            self.rotor_thrust_max_n,
-            self.motor_time_constant_s,
-            self.yaw_moment_m,
-        ];
-        if !positive.iter().all(|x| x.is_finite() && *x > 0.0) {
-            return Err("quadrotor: mass, inertia, arm, thrust, time constant and yaw moment must be positive".into());
+    /// Checks every parameter; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), FlyConfigError> {
+        let s = Section("quadrotor");
+        let [ix, iy, iz] = self.inertia_kg_m2;
+        for (name, x) in [
+            ("mass_kg", self.mass_kg),
+            ("inertia_kg_m2", ix),
+            ("inertia_kg_m2", iy),
+            ("inertia_kg_m2", iz),
+            ("arm_m", self.arm_m),
+            ("rotor_thrust_max_n", self.rotor_thrust_max_n),
+            ("motor_time_constant_s", self.motor_time_constant_s),
+            ("yaw_moment_m", self.yaw_moment_m),
+        ] {
+            s.check(x.is_finite() && x > 0.0, name, "positive", x)?;
         }
-        if !(self.rotor_thrust_min_n >= 0.0 && self.rotor_thrust_min_n < self.rotor_thrust_max_n) {
-            return Err("quadrotor: rotor_thrust_min_n must be in [0, rotor_thrust_max_n)".into());
-        }
-        if !(self.drag_n_s_m >= 0.0 && self.angular_drag_nm_s >= 0.0 && self.ground_z_m.is_finite()) {
-            return Err("quadrotor: drag must be non-negative and ground_z_m finite".into());
-        }
-        if 4.0 * self.rotor_thrust_max_n < 1.5 * self.mass_kg * 9.81 {
-            return Err("quadrotor: thrust-to-weight below 1.5 cannot fly the mission".into());
-        }
-        Ok(())
+        let (min, max) = (self.rotor_thrust_min_n, self.rotor_thrust_max_n);
+        s.check(
+            min >= 0.0 && min < max,
+            "rotor_thrust_min_n",
+            format!("in [0, {max}) (below rotor_thrust_max_n)"),
+            min,
+        )?;
+        s.check(self.drag_n_s_m >= 0.0, "drag_n_s_m", "non-negative", self.drag_n_s_m)?;
+        s.check(self.angular_drag_nm_s >= 0.0, "angular_drag_nm_s", "non-negative", self.angular_drag_nm_s)?;
+        s.check(self.ground_z_m.is_finite(), "ground_z_m", "finite", self.ground_z_m)?;
+        s.check_rule(
+            4.0 * self.rotor_thrust_max_n >= 1.5 * self.mass_kg * 9.81,
+            "thrust-to-weight below 1.5 cannot fly the mission (4 rotor_thrust_max_n against mass_kg)",
+        )
     }
 
     pub fn inertia(&self) -> Vector3<f64> {
@@ -136,10 +143,10 @@ pub struct Quadrotor {
 
 impl Quadrotor {
     /// At rest on the ground at `p` (its z is put on the ground), level with heading `yaw`.
-    pub fn on_ground(params: QuadrotorParams, p: Vector3<f64>, yaw: f64) -> Result<Self, String> {
+    pub fn on_ground(params: QuadrotorParams, p: Vector3<f64>, yaw: f64) -> Result<Self, FlyConfigError> {
         params.validate()?;
         let mixer = params.mixer();
-        let mixer_inv = mixer.try_inverse().ok_or("quadrotor: the mixer is singular")?;
+        let mixer_inv = mixer.try_inverse().ok_or(FlyConfigError::SingularMixer)?;
         let p = Vector3::new(p.x, p.y, params.ground_z_m);
         Ok(Quadrotor {
             params,
@@ -157,7 +164,7 @@ impl Quadrotor {
     }
 
     /// In the air at `p`, level with heading `yaw`, the rotors at hover thrust.
-    pub fn hovering(params: QuadrotorParams, p: Vector3<f64>, yaw: f64) -> Result<Self, String> {
+    pub fn hovering(params: QuadrotorParams, p: Vector3<f64>, yaw: f64) -> Result<Self, FlyConfigError> {
         let mut quad = Quadrotor::on_ground(params, p, yaw)?;
         quad.p = p;
         quad.on_ground = p.z <= quad.params.ground_z_m;

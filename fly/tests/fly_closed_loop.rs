@@ -2,7 +2,7 @@
 //! take-off and the first seconds of the pattern; the ignored one is the acceptance run
 //! of docs/fly.md (release: `cargo test --release --test fly_closed_loop -- --include-ignored`).
 
-use rio_fly::{fly, mission_metrics, FaultConfig, FlyConfig, Gains, Outcome, Phase};
+use rio_fly::{fly, mission_metrics, FaultConfig, FlyConfig, FlyConfigError, FlyError, Gains, Outcome, Phase};
 
 #[test]
 fn a_short_flight_with_the_estimator_and_faults_stays_stable() {
@@ -37,7 +37,8 @@ fn bad_settings_are_errors() {
     assert!(fly(&bad, &mut |_| {}).is_err());
     let bad = FlyConfig { init_after_s: 2.9, ..FlyConfig::default() };
     let err = fly(&bad, &mut |_| {}).err().expect("an error");
-    assert!(err.contains("init_after_s"), "{err}");
+    assert!(matches!(&err, FlyError::Config(FlyConfigError::OutOfRange { setting: "init_after_s", .. })), "{err}");
+    assert!(err.to_string().contains("init_after_s"), "{err}");
 }
 
 #[test]

@@ -290,22 +290,43 @@ fn row_block_name(state: &State, blocks: &[AnyBlockId], dofs: &[usize], row: usi
     "?".into()
 }
 
+/// Which manifold law [`check_manifold_laws`] found broken, with the numbers.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum ManifoldLawError {
+    /// `(x ⊞ δ) ⊟ x` differs from `δ` in one coordinate.
+    #[error("((x ⊞ δ) ⊟ x)[{index}] = {got}, δ[{index}] = {delta}")]
+    BoxminusOfBoxplus {
+        /// The tangent coordinate.
+        index: usize,
+        /// `((x ⊞ δ) ⊟ x)[index]`.
+        got: f64,
+        /// `δ[index]`.
+        delta: f64,
+    },
+    /// `x ⊞ (y ⊟ x)` differs from `y` (with `y = x ⊞ δ`).
+    #[error("x ⊞ (y ⊟ x) differs from y by {difference:?}")]
+    BoxplusOfBoxminus {
+        /// `(x ⊞ (y ⊟ x)) ⊟ y`, every coordinate.
+        difference: Vec<f64>,
+    },
+}
+
 /// Checks `(x ⊞ δ) ⊟ x = δ` and `x ⊞ (y ⊟ x) = y` (with `y = x ⊞ δ`) for a manifold
-/// implementation, to a tolerance `tol`. Returns a description of the first failure.
-pub fn check_manifold_laws<M: Manifold>(x: &M, delta: &[f64], tol: f64) -> Result<(), String> {
+/// implementation, to a tolerance `tol`. The error says which law failed, with the numbers.
+pub fn check_manifold_laws<M: Manifold>(x: &M, delta: &[f64], tol: f64) -> Result<(), ManifoldLawError> {
     let y = x.boxplus(delta);
     let mut back = vec![0.0; M::DOF];
     y.boxminus(x, &mut back);
-    for (i, (b, d)) in back.iter().zip(delta).enumerate() {
+    for (index, (b, d)) in back.iter().zip(delta).enumerate() {
         if (b - d).abs() > tol {
-            return Err(format!("((x ⊞ δ) ⊟ x)[{i}] = {b}, δ[{i}] = {d}"));
+            return Err(ManifoldLawError::BoxminusOfBoxplus { index, got: *b, delta: *d });
         }
     }
     let z = x.boxplus(&back);
     let mut diff = vec![0.0; M::DOF];
     z.boxminus(&y, &mut diff);
     if diff.iter().any(|v| v.abs() > tol) {
-        return Err(format!("x ⊞ (y ⊟ x) differs from y by {diff:?}"));
+        return Err(ManifoldLawError::BoxplusOfBoxminus { difference: diff });
     }
     Ok(())
 }

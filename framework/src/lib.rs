@@ -40,6 +40,7 @@ pub use filter::{Filter, FilterOptions};
 pub use gating::{Gating, GroupVerdict, UpdateReport};
 pub use jacobian_check::{
     check_jacobians, check_manifold_laws, check_process_jacobian, CheckOptions, CheckReport, JacobianError,
+    ManifoldLawError,
 };
 pub use landmark_pool::LandmarkPool;
 pub use manifold::{so3, Manifold};

@@ -10,7 +10,7 @@ use rio_mavlink::framing::Framer;
 use rio_mavlink::imu::{decode_highres_imu, decode_scaled_imu, Timesync};
 use rio_mavlink::messages::{CommandLong, MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY};
 use rio_mavlink::parse::{MavParser, ParseEvent};
-use sensors::io::{open_serial, SerialPort};
+use sensors::io::{open_serial, SerialError, SerialPort};
 use std::io::{ErrorKind, Read, Write};
 use std::net::{SocketAddr, ToSocketAddrs, UdpSocket};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -34,17 +34,62 @@ pub enum AutopilotLink {
     Serial { device: String, baud: u32 },
 }
 
-impl std::str::FromStr for AutopilotLink {
-    type Err = String;
+/// A link that is neither `udp:ADDRESS:PORT` nor `serial:DEVICE:BAUD`, saying what is wrong.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum AutopilotLinkError {
+    /// Not of either form (or a baud rate that is not a positive number).
+    #[error(
+        "'{0}': expected udp:ADDRESS:PORT (e.g. udp:0.0.0.0:14550) or serial:DEVICE:BAUD \
+         (e.g. serial:/dev/ttyAMA0:921600)"
+    )]
+    Syntax(String),
+    /// A UDP address that does not resolve.
+    #[error("'{given}': {reason}")]
+    Resolve {
+        /// The link as given.
+        given: String,
+        /// The resolver's error.
+        reason: String,
+    },
+}
 
-    fn from_str(s: &str) -> Result<Self, String> {
-        let bad = || {
-            format!("'{s}': expected udp:ADDRESS:PORT (e.g. udp:0.0.0.0:14550) or serial:DEVICE:BAUD (e.g. serial:/dev/ttyAMA0:921600)")
-        };
+/// Why the autopilot link cannot be opened.
+#[derive(Debug, thiserror::Error)]
+pub enum AutopilotError {
+    /// The UDP address cannot be bound.
+    #[error("cannot listen on udp:{listen}: {source}")]
+    Listen {
+        /// The address.
+        listen: SocketAddr,
+        /// The socket's error.
+        source: std::io::Error,
+    },
+    /// The socket's read timeout cannot be set.
+    #[error("udp:{listen}: cannot set the read timeout: {source}")]
+    ReadTimeout {
+        /// The address.
+        listen: SocketAddr,
+        /// The socket's error.
+        source: std::io::Error,
+    },
+    /// The serial port cannot be opened.
+    #[error(transparent)]
+    Serial(#[from] SerialError),
+}
+
+impl std::str::FromStr for AutopilotLink {
+    type Err = AutopilotLinkError;
+
+    fn from_str(s: &str) -> Result<Self, AutopilotLinkError> {
+        let bad = || AutopilotLinkError::Syntax(s.to_string());
         let (scheme, rest) = s.split_once(':').ok_or_else(bad)?;
         match scheme {
             "udp" => {
-                let listen = rest.to_socket_addrs().map_err(|e| format!("'{s}': {e}"))?.next().ok_or_else(bad)?;
+                let listen = rest
+                    .to_socket_addrs()
+                    .map_err(|e| AutopilotLinkError::Resolve { given: s.to_string(), reason: e.to_string() })?
+                    .next()
+                    .ok_or_else(bad)?;
                 Ok(AutopilotLink::Udp { listen })
             }
             "serial" => {
@@ -76,16 +121,17 @@ enum Port {
 }
 
 impl Port {
-    fn open(link: &AutopilotLink) -> Result<Port, String> {
+    fn open(link: &AutopilotLink) -> Result<Port, AutopilotError> {
         match link {
             AutopilotLink::Udp { listen } => {
-                let socket = UdpSocket::bind(listen).map_err(|e| format!("cannot listen on udp:{listen}: {e}"))?;
-                socket.set_read_timeout(Some(READ_TIMEOUT)).map_err(|e| e.to_string())?;
+                let listen = *listen;
+                let socket = UdpSocket::bind(listen).map_err(|source| AutopilotError::Listen { listen, source })?;
+                socket
+                    .set_read_timeout(Some(READ_TIMEOUT))
+                    .map_err(|source| AutopilotError::ReadTimeout { listen, source })?;
                 Ok(Port::Udp { socket, peer: None })
             }
-            AutopilotLink::Serial { device, baud } => {
-                open_serial(device, *baud).map(Port::Serial).map_err(|e| e.to_string())
-            }
+            AutopilotLink::Serial { device, baud } => Ok(Port::Serial(open_serial(device, *baud)?)),
         }
     }
 
@@ -121,7 +167,7 @@ pub fn spawn(
     clock: HostClock,
     tx: Sender<LiveEvent>,
     stop: Arc<AtomicBool>,
-) -> Result<std::thread::JoinHandle<()>, String> {
+) -> Result<std::thread::JoinHandle<()>, AutopilotError> {
     let port = Port::open(link)?;
     let framer = Framer::new(system_id, MAV_COMP_ID_VISUAL_INERTIAL_ODOMETRY);
     let thread = std::thread::Builder::new()
@@ -239,7 +285,10 @@ mod tests {
         );
         for bad in ["tcp:1.2.3.4:5", "udp:nowhere", "serial:/dev/ttyS0", "serial::9600", "serial:/dev/x:fast", ""] {
             let e = bad.parse::<AutopilotLink>().expect_err(bad);
-            assert!(e.contains(bad) || bad.is_empty(), "{e}");
+            assert!(
+                matches!(&e, AutopilotLinkError::Syntax(s) | AutopilotLinkError::Resolve { given: s, .. } if s == bad)
+            );
+            assert!(e.to_string().contains(bad) || bad.is_empty(), "{e}");
         }
     }
 }

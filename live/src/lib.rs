@@ -10,7 +10,7 @@ pub mod radar;
 pub mod session;
 pub mod status;
 
-pub use autopilot::AutopilotLink;
+pub use autopilot::{AutopilotError, AutopilotLink, AutopilotLinkError};
 pub use event::{HostClock, LiveEvent};
 pub use radar::RadarInput;
 pub use session::{run_session, SessionConfig, SessionOutcome};

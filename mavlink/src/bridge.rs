@@ -29,6 +29,17 @@ pub const DEFAULT_RATE_HZ: f64 = 50.0;
 /// Recording time between heartbeats.
 const HEARTBEAT_PERIOD: Time = Time(1_000_000_000);
 
+/// Why a bridge cannot be made.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum BridgeError {
+    /// A send rate outside (0, [`MAX_RATE_HZ`]] Hz.
+    #[error("the MAVLink send rate {rate_hz} Hz is not in (0, {MAX_RATE_HZ}]")]
+    Rate {
+        /// The rate asked for, Hz.
+        rate_hz: f64,
+    },
+}
+
 /// The bridge's settings.
 #[derive(Clone, Copy, Debug)]
 pub struct BridgeConfig {
@@ -106,9 +117,9 @@ pub struct Bridge<S: PacketSink> {
 
 impl<S: PacketSink> Bridge<S> {
     /// A bridge writing to `sink`; an error for a rate outside (0, 10000] Hz.
-    pub fn new(sink: S, config: BridgeConfig) -> Result<Self, String> {
+    pub fn new(sink: S, config: BridgeConfig) -> Result<Self, BridgeError> {
         if !(config.rate_hz.is_finite() && config.rate_hz > 0.0 && config.rate_hz <= MAX_RATE_HZ) {
-            return Err(format!("the MAVLink send rate {} Hz is not in (0, {MAX_RATE_HZ}]", config.rate_hz));
+            return Err(BridgeError::Rate { rate_hz: config.rate_hz });
         }
         Ok(Bridge {
             sink,
@@ -279,7 +290,8 @@ mod tests {
     #[test]
     fn bad_rates_are_errors() {
         for r in [0.0, -1.0, f64::NAN, f64::INFINITY, 1e5] {
-            assert!(Bridge::new(Vec::<Vec<u8>>::new(), BridgeConfig { rate_hz: r, ..BridgeConfig::default() }).is_err());
+            let b = Bridge::new(Vec::<Vec<u8>>::new(), BridgeConfig { rate_hz: r, ..BridgeConfig::default() });
+            assert!(matches!(b, Err(BridgeError::Rate { rate_hz }) if rate_hz.to_bits() == r.to_bits()));
         }
     }
 

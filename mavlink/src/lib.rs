@@ -27,7 +27,7 @@ pub mod messages;
 pub mod parse;
 pub mod udp;
 
-pub use bridge::{Bridge, BridgeConfig, BridgeStats, GyroCursor, Pace};
+pub use bridge::{Bridge, BridgeConfig, BridgeError, BridgeStats, GyroCursor, Pace};
 pub use convert::{to_odometry, MavFrameChoice};
 pub use framing::{crc_x25, Framer};
 pub use messages::{CommandLong, Heartbeat, Odometry};

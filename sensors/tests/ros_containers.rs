@@ -264,7 +264,11 @@ fn pointcloud2_every_datatype_endianness_and_rows() {
     assert!(c.radar_points(&FieldNames::default()).is_ok());
     c.fields[3].name = "radial_speed".into();
     let e = c.radar_points(&FieldNames::default()).unwrap_err();
-    assert!(e.contains("no Doppler field") && e.contains("radial_speed"), "{e}");
+    assert!(
+        matches!(&e, PointCloudError::NoDopplerField { fields } if fields.iter().any(|f| f == "radial_speed")),
+        "{e}"
+    );
+    assert!(e.to_string().contains("no Doppler field") && e.to_string().contains("radial_speed"), "{e}");
     assert!(c.radar_points(&FieldNames { doppler: Some("radial_speed".into()), intensity: None }).is_ok());
     c.data.truncate(10);
     assert!(c.radar_points(&FieldNames { doppler: Some("radial_speed".into()), intensity: None }).is_err());

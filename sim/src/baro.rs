@@ -4,6 +4,7 @@
 //! random-walk drift, white noise, and occasional gusts (short pressure transients, as from a
 //! door, a draught or the drone's own downwash).
 
+use super::error::{Section, SimConfigError};
 use super::rng::{item_seed, SimRng};
 use sensors::baro::{height_per_pa, pressure_pa, SEA_LEVEL_PA};
 use sensors::trajectory::{sample_times, Trajectory};
@@ -56,25 +57,28 @@ impl Default for BaroConfig {
 }
 
 impl BaroConfig {
-    pub fn validate(&self) -> Result<(), String> {
-        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 1000.0) {
-            return Err(format!("baro: rate_hz must be in (0, 1000], got {}", self.rate_hz));
-        }
-        if !(self.reference_pa.is_finite() && (10_000.0..=200_000.0).contains(&self.reference_pa)) {
-            return Err(format!("baro: reference_pa must be in [10000, 200000] Pa, got {}", self.reference_pa));
-        }
-        if !(self.offset_m.is_finite() && self.offset_m.abs() <= 1000.0) {
-            return Err(format!("baro: offset_m must be within +-1000 m, got {}", self.offset_m));
+    /// Checks every setting; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), SimConfigError> {
+        let s = Section("baro");
+        let r = self.rate_hz;
+        s.check(r.is_finite() && r > 0.0 && r <= 1000.0, "rate_hz", "in (0, 1000]", r)?;
+        let p = self.reference_pa;
+        s.check(p.is_finite() && (10_000.0..=200_000.0).contains(&p), "reference_pa", "in [10000, 200000] Pa", p)?;
+        let o = self.offset_m;
+        s.check(o.is_finite() && o.abs() <= 1000.0, "offset_m", "within +-1000 m", o)?;
+        let non_negative = |x: f64| x.is_finite() && x >= 0.0;
+        for (name, x) in [
+            ("white_noise_m", self.white_noise_m),
+            ("drift_m_per_sqrt_s", self.drift_m_per_sqrt_s),
+            ("gusts_per_minute", self.gusts_per_minute),
+        ] {
+            s.check(non_negative(x), name, "non-negative", x)?;
         }
         let [lo, hi] = self.gust_amplitude_m;
-        let sigmas = [self.white_noise_m, self.drift_m_per_sqrt_s, self.gusts_per_minute, lo, hi];
-        if !sigmas.iter().all(|x| x.is_finite() && *x >= 0.0) || lo > hi {
-            return Err("baro: noise, drift, gust rate and gust amplitudes [min, max] must be non-negative".into());
-        }
-        if !(self.gust_duration_s.is_finite() && self.gust_duration_s > 0.0) {
-            return Err(format!("baro: gust_duration_s must be positive, got {}", self.gust_duration_s));
-        }
-        Ok(())
+        let ordered = non_negative(lo) && non_negative(hi) && lo <= hi;
+        s.check_interval(ordered, "gust_amplitude_m", "[min, max] with 0 <= min <= max", [lo, hi])?;
+        let d = self.gust_duration_s;
+        s.check(d.is_finite() && d > 0.0, "gust_duration_s", "positive", d)
     }
 }
 

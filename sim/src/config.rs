@@ -2,7 +2,7 @@
 //! empty file is the default mission.
 
 use super::baro::BaroConfig;
-use super::error::SimError;
+use super::error::{Section, SimError};
 use super::imu::ImuConfig;
 use super::radar::RadarConfig;
 use super::scenario::{MissionConfig, RandomFlightConfig, Scenario};
@@ -75,18 +75,17 @@ impl SimConfig {
 
     /// Checks every setting; the error names the first bad one.
     pub fn validate(&self) -> Result<(), SimError> {
-        if !(self.start_time_s.is_finite() && self.start_time_s.abs() < 9.0e9) {
-            return Err(SimError::Config("start_time_s must be finite and within +-9e9 s".into()));
-        }
-        self.world.validate().map_err(SimError::Config)?;
-        self.radar.validate().map_err(SimError::Config)?;
-        self.imu.validate().map_err(SimError::Config)?;
-        self.baro.validate().map_err(SimError::Config)?;
+        let t = self.start_time_s;
+        Section("").check(t.is_finite() && t.abs() < 9.0e9, "start_time_s", "finite and within +-9e9 s", t)?;
+        self.world.validate()?;
+        self.radar.validate()?;
+        self.imu.validate()?;
+        self.baro.validate()?;
         match self.scenario {
-            Scenario::Mission => self.mission.validate(),
-            Scenario::Random => self.random_flight.validate(),
+            Scenario::Mission => self.mission.validate()?,
+            Scenario::Random => self.random_flight.validate()?,
         }
-        .map_err(SimError::Config)
+        Ok(())
     }
 
     /// The radar settings in effect (the master noise switch applied).
@@ -108,6 +107,7 @@ impl SimConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::SimConfigError;
 
     #[test]
     fn toml_round_trip_and_partial_files() {
@@ -125,10 +125,20 @@ mod tests {
 
     #[test]
     fn bad_settings_are_errors_not_panics() {
-        assert!(matches!(SimConfig::from_toml_str("[radar]\nrate_hz = -1.0\n"), Err(SimError::Config(_))));
+        let e = SimConfig::from_toml_str("[radar]\nrate_hz = -1.0\n").unwrap_err();
+        assert!(
+            matches!(&e, SimError::Config(SimConfigError::OutOfRange { section: "radar", setting: "rate_hz", value, .. }) if *value == -1.0),
+            "{e}"
+        );
+        assert_eq!(e.to_string(), "invalid simulator config: radar: rate_hz must be positive, got -1");
         assert!(matches!(SimConfig::from_toml_str("scenario = \"loop\"\n"), Err(SimError::Parse(_))));
         assert!(matches!(SimConfig::from_toml_str("[radar]\nratehz = 1.0\n"), Err(SimError::Parse(_))));
-        assert!(SimConfig::from_toml_str("start_time_s = 1e300\n").is_err());
+        let e = SimConfig::from_toml_str("start_time_s = 1e300\n").unwrap_err();
+        assert!(matches!(
+            &e,
+            SimError::Config(SimConfigError::OutOfRange { section: "", setting: "start_time_s", .. })
+        ));
+        assert!(e.to_string().starts_with("invalid simulator config: start_time_s must be finite"), "{e}");
         assert!(matches!(SimConfig::from_toml_str("[baro]\nrate_hz = 0.0\n"), Err(SimError::Config(_))));
         assert!(SimConfig::from_toml_file("/nonexistent/sim.toml").is_err());
     }

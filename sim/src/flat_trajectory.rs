@@ -7,6 +7,7 @@
 //! acceleration come from the analytic derivatives of that construction (see
 //! the `jet` module), so the IMU stream is exact for the pose stream.
 
+use super::error::TrajectoryError;
 use super::jet::Jet3;
 use super::polynomial::{KnotState, SepticSegment};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
@@ -66,18 +67,26 @@ impl FlatTrajectory {
     /// Fits the segments. Waypoint velocities and accelerations are the divided
     /// differences of their neighbours (the parabola through three waypoints), jerk is zero at each
     /// waypoint, and the flight is at rest at the first and last waypoints and at sharp turns.
-    pub fn through(waypoints: &[Waypoint], rest: f64, timing: &SegmentTiming) -> Result<Self, String> {
+    pub fn through(waypoints: &[Waypoint], rest: f64, timing: &SegmentTiming) -> Result<Self, TrajectoryError> {
         if waypoints.len() < 2 {
-            return Err("a flight needs at least two waypoints".into());
+            return Err(TrajectoryError::TooFewWaypoints { count: waypoints.len() });
         }
         let finite = |w: &Waypoint| w.position.iter().all(|x| x.is_finite()) && w.yaw.is_finite();
-        if !waypoints.iter().all(finite) {
-            return Err("waypoints must be finite".into());
+        if let Some(index) = waypoints.iter().position(|w| !finite(w)) {
+            return Err(TrajectoryError::NonFiniteWaypoint { index });
         }
-        let positive =
-            [timing.cruise_speed, timing.yaw_rate, timing.min_segment, timing.ramp_acceleration, timing.stop_turn];
-        if !(positive.iter().all(|x| x.is_finite() && *x > 0.0) && rest.is_finite() && rest >= 0.0) {
-            return Err("segment timing must be positive and the rest duration non-negative".into());
+        let positive = [
+            ("cruise_speed", timing.cruise_speed),
+            ("yaw_rate", timing.yaw_rate),
+            ("min_segment", timing.min_segment),
+            ("ramp_acceleration", timing.ramp_acceleration),
+            ("stop_turn", timing.stop_turn),
+        ];
+        if let Some(&(setting, value)) = positive.iter().find(|(_, x)| !(x.is_finite() && *x > 0.0)) {
+            return Err(TrajectoryError::BadTiming { setting, value });
+        }
+        if !(rest.is_finite() && rest >= 0.0) {
+            return Err(TrajectoryError::BadTiming { setting: "rest", value: rest });
         }
         let n = waypoints.len();
         let stops: Vec<bool> = (0..n)
@@ -141,9 +150,7 @@ impl FlatTrajectory {
         let traj = FlatTrajectory { waypoints: waypoints.to_vec(), knot_times, segments };
         let a_max = traj.max_acceleration();
         if a_max > MAX_ACCELERATION {
-            return Err(format!(
-                "the flight accelerates at {a_max:.2} m/s^2 (limit {MAX_ACCELERATION}): fly slower or space waypoints more evenly"
-            ));
+            return Err(TrajectoryError::TooMuchAcceleration { acceleration: a_max, limit: MAX_ACCELERATION });
         }
         Ok(traj)
     }
@@ -301,11 +308,22 @@ mod tests {
             ramp_acceleration: 0.3,
             stop_turn: 1.0,
         };
-        assert!(FlatTrajectory::through(&[Waypoint::new(0.0, 0.0, 0.0, 0.0)], 3.0, &timing).is_err());
+        let one = [Waypoint::new(0.0, 0.0, 0.0, 0.0)];
+        assert_eq!(
+            FlatTrajectory::through(&one, 3.0, &timing).err(),
+            Some(TrajectoryError::TooFewWaypoints { count: 1 })
+        );
         let wps = [Waypoint::new(0.0, 0.0, 0.0, 0.0), Waypoint::new(f64::NAN, 0.0, 0.0, 0.0)];
-        assert!(FlatTrajectory::through(&wps, 3.0, &timing).is_err());
+        assert_eq!(
+            FlatTrajectory::through(&wps, 3.0, &timing).err(),
+            Some(TrajectoryError::NonFiniteWaypoint { index: 1 })
+        );
+        let slow = SegmentTiming { yaw_rate: 0.0, ..timing };
+        let e = FlatTrajectory::through(&wps[..1].repeat(2), 3.0, &slow).err();
+        assert_eq!(e, Some(TrajectoryError::BadTiming { setting: "yaw_rate", value: 0.0 }));
         let fast = SegmentTiming { cruise_speed: 100.0, min_segment: 0.01, ramp_acceleration: 100.0, ..timing };
         let wps = [Waypoint::new(0.0, 0.0, 0.0, 0.0), Waypoint::new(5.0, 0.0, 0.0, 0.0)];
-        assert!(FlatTrajectory::through(&wps, 3.0, &fast).is_err());
+        let e = FlatTrajectory::through(&wps, 3.0, &fast).err();
+        assert!(matches!(e, Some(TrajectoryError::TooMuchAcceleration { .. })), "{e:?}");
     }
 }

@@ -1,6 +1,7 @@
 //! The simulated IMU: [`sensors::trajectory::NoisyImu`] on the flight's exact
 //! kinematics, with initial biases drawn from the seed.
 
+use super::error::{Section, SimConfigError};
 use super::rng::SimRng;
 use nalgebra::Vector3;
 use sensors::trajectory::{sample_times, NoisyImu, Trajectory};
@@ -36,21 +37,21 @@ impl Default for ImuConfig {
 }
 
 impl ImuConfig {
-    pub fn validate(&self) -> Result<(), String> {
-        if !(self.rate_hz.is_finite() && self.rate_hz > 0.0 && self.rate_hz <= 10_000.0) {
-            return Err(format!("imu: rate_hz must be in (0, 10000], got {}", self.rate_hz));
-        }
+    /// Checks every setting; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), SimConfigError> {
+        let s = Section("imu");
+        let r = self.rate_hz;
+        s.check(r.is_finite() && r > 0.0 && r <= 10_000.0, "rate_hz", "in (0, 10000]", r)?;
         let n = &self.noise;
-        let all = [
-            n.accel_noise_density,
-            n.gyro_noise_density,
-            n.accel_bias_random_walk,
-            n.gyro_bias_random_walk,
-            self.accel_bias_sigma_m_s2,
-            self.gyro_bias_sigma_rad_s,
-        ];
-        if !all.iter().all(|x| x.is_finite() && *x >= 0.0) {
-            return Err("imu: noise densities and bias sigmas must be non-negative".into());
+        for (name, x) in [
+            ("noise.accel_noise_density", n.accel_noise_density),
+            ("noise.gyro_noise_density", n.gyro_noise_density),
+            ("noise.accel_bias_random_walk", n.accel_bias_random_walk),
+            ("noise.gyro_bias_random_walk", n.gyro_bias_random_walk),
+            ("accel_bias_sigma_m_s2", self.accel_bias_sigma_m_s2),
+            ("gyro_bias_sigma_rad_s", self.gyro_bias_sigma_rad_s),
+        ] {
+            s.check(x.is_finite() && x >= 0.0, name, "non-negative", x)?;
         }
         Ok(())
     }

@@ -25,7 +25,7 @@ pub mod world;
 
 pub use baro::BaroConfig;
 pub use config::SimConfig;
-pub use error::SimError;
+pub use error::{SimConfigError, SimError, TrajectoryError};
 pub use flat_trajectory::{FlatTrajectory, SegmentTiming, Waypoint};
 pub use imu::{ImuConfig, ImuTruth};
 pub use noise_scale::{check_noise_scale, scale_sensor_noise, BadNoiseScale};

@@ -3,6 +3,7 @@
 //! budget, measurement noise in range, azimuth, elevation and Doppler, Doppler
 //! aliasing, clutter (ghost) points and the driver's cap on points per scan.
 
+use super::error::{Section, SimConfigError};
 use super::rng::SimRng;
 use super::world::{Scatterer, World};
 use nalgebra::{Isometry3, Vector3};
@@ -124,59 +125,34 @@ impl Default for RadarConfig {
 }
 
 impl RadarConfig {
-    pub fn validate(&self) -> Result<(), String> {
-        let pos = |name: &str, x: f64| {
-            if x.is_finite() && x > 0.0 {
-                Ok(())
-            } else {
-                Err(format!("radar: {name} must be positive, got {x}"))
-            }
-        };
-        let non_neg = |name: &str, x: f64| {
-            if x.is_finite() && x >= 0.0 {
-                Ok(())
-            } else {
-                Err(format!("radar: {name} must be non-negative, got {x}"))
-            }
-        };
-        let unit = |name: &str, x: f64| {
-            if (0.0..=1.0).contains(&x) {
-                Ok(())
-            } else {
-                Err(format!("radar: {name} must be in [0, 1], got {x}"))
-            }
-        };
+    /// Checks every setting; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), SimConfigError> {
+        let s = Section("radar");
+        let pos = |name, x: f64| s.check(x.is_finite() && x > 0.0, name, "positive", x);
+        let non_neg = |name, x: f64| s.check(x.is_finite() && x >= 0.0, name, "non-negative", x);
+        let unit = |name, x: f64| s.check((0.0..=1.0).contains(&x), name, "in [0, 1]", x);
         pos("rate_hz", self.rate_hz)?;
-        if !(self.fov_azimuth_deg > 0.0 && self.fov_azimuth_deg < 180.0) {
-            return Err("radar: fov_azimuth_deg must be in (0, 180)".into());
-        }
-        if !(self.fov_elevation_deg > 0.0 && self.fov_elevation_deg < 180.0) {
-            return Err("radar: fov_elevation_deg must be in (0, 180)".into());
-        }
+        let fov = |x: f64| x > 0.0 && x < 180.0;
+        s.check(fov(self.fov_azimuth_deg), "fov_azimuth_deg", "in (0, 180)", self.fov_azimuth_deg)?;
+        s.check(fov(self.fov_elevation_deg), "fov_elevation_deg", "in (0, 180)", self.fov_elevation_deg)?;
         non_neg("range_min_m", self.range_min_m)?;
-        if !(self.range_max_m.is_finite() && self.range_max_m > self.range_min_m) {
-            return Err("radar: range_max_m must exceed range_min_m".into());
-        }
+        let max = self.range_max_m;
+        s.check(max.is_finite() && max > self.range_min_m, "range_max_m", "above range_min_m", max)?;
         non_neg("range_sigma_m", self.range_sigma_m)?;
         non_neg("azimuth_sigma_deg", self.azimuth_sigma_deg)?;
         non_neg("elevation_sigma_deg", self.elevation_sigma_deg)?;
         non_neg("doppler_sigma_m_s", self.doppler_sigma_m_s)?;
         non_neg("intensity_sigma_db", self.intensity_sigma_db)?;
         pos("max_unambiguous_velocity_m_s", self.max_unambiguous_velocity_m_s)?;
-        if !(0.0..1.0).contains(&self.clutter_fraction) {
-            return Err("radar: clutter_fraction must be in [0, 1)".into());
-        }
+        s.check((0.0..1.0).contains(&self.clutter_fraction), "clutter_fraction", "in [0, 1)", self.clutter_fraction)?;
         non_neg("clutter_doppler_max_m_s", self.clutter_doppler_max_m_s)?;
         unit("drop_probability", self.drop_probability)?;
         unit("max_detection_probability", self.max_detection_probability)?;
-        if !(self.time_offset_s.is_finite() && self.time_offset_s.abs() < 1.0) {
-            return Err(format!("radar: time_offset_s must be within (-1, 1) s, got {}", self.time_offset_s));
-        }
+        let offset = self.time_offset_s;
+        s.check(offset.is_finite() && offset.abs() < 1.0, "time_offset_s", "within (-1, 1) s", offset)?;
         for (name, x) in [("snr_at_1m_db", self.snr_at_1m_db), ("detection_threshold_db", self.detection_threshold_db)]
         {
-            if !x.is_finite() {
-                return Err(format!("radar: {name} must be finite"));
-            }
+            s.check(x.is_finite(), name, "finite", x)?;
         }
         non_neg("range_loss_db_per_decade", self.range_loss_db_per_decade)?;
         non_neg("azimuth_edge_loss_db", self.azimuth_edge_loss_db)?;
@@ -184,11 +160,11 @@ impl RadarConfig {
         non_neg("incidence_power", self.incidence_power)?;
         pos("detection_softness_db", self.detection_softness_db)?;
         let m = &self.mounting;
-        let qn = m.rotation_xyzw.iter().map(|x| x * x).sum::<f64>().sqrt();
-        if !(m.translation_m.iter().all(|x| x.is_finite()) && qn.is_finite() && qn > 1e-6) {
-            return Err("radar: mounting needs a finite translation and a non-zero quaternion".into());
+        if let Some(x) = m.translation_m.iter().find(|x| !x.is_finite()) {
+            return s.check(false, "mounting.translation_m", "finite", *x);
         }
-        Ok(())
+        let qn = m.rotation_xyzw.iter().map(|x| x * x).sum::<f64>().sqrt();
+        s.check(qn.is_finite() && qn > 1e-6, "mounting.rotation_xyzw", "of non-zero norm", qn)
     }
 }
 

@@ -2,6 +2,7 @@
 //! twice) and random smooth flights from a seed. Both start at rest at the
 //! origin with identity orientation and end hovering.
 
+use super::error::{Section, SimConfigError};
 use super::flat_trajectory::{FlatTrajectory, SegmentTiming, Waypoint};
 use super::rng::SimRng;
 use serde::{Deserialize, Serialize};
@@ -136,40 +137,35 @@ pub fn timing(cruise_speed: f64) -> SegmentTiming {
     }
 }
 
-fn check_common(what: &str, rest: f64, hover: f64, spacing: f64, speed: f64) -> Result<(), String> {
-    if !(rest.is_finite() && rest >= 0.0 && hover.is_finite() && hover >= 0.0) {
-        return Err(format!("{what}: rest_s and hover_s must be non-negative"));
-    }
-    if !(spacing > 0.0 && spacing <= MAX_HORIZONTAL_STEP_M) {
-        return Err(format!("{what}: waypoint_spacing_m must be in (0, {MAX_HORIZONTAL_STEP_M}]"));
-    }
-    if !(speed > 0.0 && speed <= 3.0) {
-        return Err(format!("{what}: cruise_speed_m_s must be in (0, 3]"));
-    }
-    Ok(())
+fn check_common(s: Section, rest: f64, hover: f64, spacing: f64, speed: f64) -> Result<(), SimConfigError> {
+    s.check(rest.is_finite() && rest >= 0.0, "rest_s", "non-negative", rest)?;
+    s.check(hover.is_finite() && hover >= 0.0, "hover_s", "non-negative", hover)?;
+    let ok = spacing > 0.0 && spacing <= MAX_HORIZONTAL_STEP_M;
+    s.check(ok, "waypoint_spacing_m", format!("in (0, {MAX_HORIZONTAL_STEP_M}]"), spacing)?;
+    s.check(speed > 0.0 && speed <= 3.0, "cruise_speed_m_s", "in (0, 3]", speed)
 }
 
 impl MissionConfig {
-    pub fn validate(&self) -> Result<(), String> {
-        check_common("mission", self.rest_s, self.hover_s, self.waypoint_spacing_m, self.cruise_speed_m_s)?;
+    /// Checks every setting; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), SimConfigError> {
+        let s = Section("mission");
+        check_common(s, self.rest_s, self.hover_s, self.waypoint_spacing_m, self.cruise_speed_m_s)?;
         let [w, h] = self.loop_size_m;
         let r = self.corner_radius_m;
-        if !(r > 0.0 && w >= 2.0 * r && h >= 2.0 * r && w.is_finite() && h.is_finite()) {
-            return Err("mission: the loop must be at least two corner radii wide and deep".into());
-        }
-        if !(self.loop_back_m >= r && self.loop_back_m <= w - r) {
-            return Err("mission: loop_back_m must put the start on the loop's straight edge".into());
-        }
-        if !(self.altitude_m > 0.0 && self.altitude_m <= MAX_VERTICAL_STEP_M) {
-            return Err(format!("mission: altitude_m must be in (0, {MAX_VERTICAL_STEP_M}] (one take-off waypoint)"));
-        }
-        if !(self.altitude_swing_m.abs() <= 1.0 && self.yaw_swing_deg.abs() <= 180.0) {
-            return Err("mission: altitude_swing_m at most 1 m and yaw_swing_deg at most 180 deg".into());
-        }
-        if !(1..=20).contains(&self.laps) {
-            return Err("mission: laps must be in 1..=20".into());
-        }
-        Ok(())
+        s.check(r > 0.0, "corner_radius_m", "positive", r)?;
+        s.check_rule(
+            w >= 2.0 * r && h >= 2.0 * r && w.is_finite() && h.is_finite(),
+            "the loop must be at least two corner radii wide and deep (loop_size_m against corner_radius_m)",
+        )?;
+        let back = self.loop_back_m;
+        let edge = format!("in [{r}, {}] (the start on the loop's straight edge)", w - r);
+        s.check(back >= r && back <= w - r, "loop_back_m", edge, back)?;
+        let alt = self.altitude_m;
+        let one_step = format!("in (0, {MAX_VERTICAL_STEP_M}] (one take-off waypoint)");
+        s.check(alt > 0.0 && alt <= MAX_VERTICAL_STEP_M, "altitude_m", one_step, alt)?;
+        s.check(self.altitude_swing_m.abs() <= 1.0, "altitude_swing_m", "within +-1 m", self.altitude_swing_m)?;
+        s.check(self.yaw_swing_deg.abs() <= 180.0, "yaw_swing_deg", "within +-180 deg", self.yaw_swing_deg)?;
+        s.check((1..=20).contains(&self.laps), "laps", "in 1..=20", self.laps as f64)
     }
 
     /// Length of one lap (horizontal), m.
@@ -224,7 +220,8 @@ impl MissionConfig {
         wps
     }
 
-    pub fn flight(&self) -> Result<Flight, String> {
+    /// The flight of the settings (validated first).
+    pub fn flight(&self) -> Result<Flight, SimConfigError> {
         self.validate()?;
         let trajectory = FlatTrajectory::through(&self.waypoints(), self.rest_s, &timing(self.cruise_speed_m_s))?;
         Ok(Flight { duration_s: trajectory.arrival_time() + self.hover_s, trajectory })
@@ -239,33 +236,38 @@ fn corner(cx: f64, cy: f64, angle: f64, r: f64) -> (f64, f64) {
 }
 
 impl RandomFlightConfig {
-    pub fn validate(&self) -> Result<(), String> {
-        check_common("random flight", self.rest_s, self.hover_s, self.waypoint_spacing_m, self.cruise_speed_m_s)?;
-        if !(self.flight_s > 0.0 && self.flight_s <= 3600.0) {
-            return Err("random flight: flight_s must be in (0, 3600]".into());
-        }
+    /// Checks every setting; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), SimConfigError> {
+        let s = Section("random flight");
+        check_common(s, self.rest_s, self.hover_s, self.waypoint_spacing_m, self.cruise_speed_m_s)?;
+        s.check(self.flight_s > 0.0 && self.flight_s <= 3600.0, "flight_s", "in (0, 3600]", self.flight_s)?;
         let (lo, hi) = (self.bounds_min_m, self.bounds_max_m);
         let margin = 2.0 * self.waypoint_spacing_m;
-        if !(0..3).all(|i| lo[i].is_finite() && hi[i].is_finite() && hi[i] > lo[i])
-            || hi[0] - lo[0] < 2.0 * margin
-            || hi[1] - lo[1] < 2.0 * margin
-        {
-            return Err("random flight: the bounds must be a box at least four waypoint spacings wide".into());
-        }
+        s.check_rule(
+            (0..3).all(|i| lo[i].is_finite() && hi[i].is_finite() && hi[i] > lo[i])
+                && hi[0] - lo[0] >= 2.0 * margin
+                && hi[1] - lo[1] >= 2.0 * margin,
+            "the bounds (bounds_min_m, bounds_max_m) must be a box at least four waypoint spacings wide",
+        )?;
         let sp = self.waypoint_spacing_m;
-        if !(lo[0] + sp <= 0.0 && hi[0] - sp >= 0.0 && lo[1] + sp <= 0.0 && hi[1] - sp >= 0.0) {
-            return Err("random flight: the start (x = y = 0) must be a waypoint spacing inside the bounds".into());
+        s.check_rule(
+            lo[0] + sp <= 0.0 && hi[0] - sp >= 0.0 && lo[1] + sp <= 0.0 && hi[1] - sp >= 0.0,
+            "the start (x = y = 0) must be a waypoint spacing inside the bounds (bounds_min_m, bounds_max_m)",
+        )?;
+        s.check_rule(
+            lo[2] > 0.0 && lo[2] <= MAX_VERTICAL_STEP_M && hi[2] <= 3.0,
+            "the altitude bounds (bounds_min_m z, bounds_max_m z) must start above the start, within 1 m, \
+             and end below 3 m",
+        )?;
+        for (name, x) in [
+            ("turn_sigma_deg", self.turn_sigma_deg),
+            ("yaw_sigma_deg", self.yaw_sigma_deg),
+            ("yaw_max_deg", self.yaw_max_deg),
+            ("climb_sigma_m", self.climb_sigma_m),
+        ] {
+            s.check(x.is_finite() && x >= 0.0, name, "non-negative", x)?;
         }
-        if !(lo[2] > 0.0 && lo[2] <= MAX_VERTICAL_STEP_M && hi[2] <= 3.0) {
-            return Err(
-                "random flight: the altitude bounds must start above the start, within 1 m, and end below 3 m".into()
-            );
-        }
-        let angles = [self.turn_sigma_deg, self.yaw_sigma_deg, self.yaw_max_deg, self.climb_sigma_m];
-        if !angles.iter().all(|x| x.is_finite() && *x >= 0.0) || self.climb_sigma_m > 0.5 {
-            return Err("random flight: sigmas must be non-negative (climb_sigma_m at most 0.5 m)".into());
-        }
-        Ok(())
+        s.check(self.climb_sigma_m <= 0.5, "climb_sigma_m", "at most 0.5 m", self.climb_sigma_m)
     }
 
     /// The random walk of setpoints for `seed`.
@@ -327,7 +329,8 @@ impl RandomFlightConfig {
         wps
     }
 
-    pub fn flight(&self, seed: u64) -> Result<Flight, String> {
+    /// The flight of the settings for `seed` (validated first).
+    pub fn flight(&self, seed: u64) -> Result<Flight, SimConfigError> {
         self.validate()?;
         let trajectory = FlatTrajectory::through(&self.waypoints(seed), self.rest_s, &timing(self.cruise_speed_m_s))?;
         Ok(Flight { duration_s: trajectory.arrival_time() + self.hover_s, trajectory })
@@ -400,8 +403,11 @@ mod tests {
 
     #[test]
     fn bad_flights_are_errors() {
-        assert!(MissionConfig { waypoint_spacing_m: 0.6, ..Default::default() }.flight().is_err());
-        assert!(MissionConfig { loop_back_m: 10.0, ..Default::default() }.flight().is_err());
-        assert!(RandomFlightConfig { bounds_min_m: [1.0, 1.0, 0.3], ..Default::default() }.flight(1).is_err());
+        let e = MissionConfig { waypoint_spacing_m: 0.6, ..Default::default() }.flight().unwrap_err();
+        assert!(matches!(e, SimConfigError::OutOfRange { setting: "waypoint_spacing_m", value: 0.6, .. }), "{e}");
+        let e = MissionConfig { loop_back_m: 10.0, ..Default::default() }.flight().unwrap_err();
+        assert!(matches!(e, SimConfigError::OutOfRange { section: "mission", setting: "loop_back_m", .. }), "{e}");
+        let e = RandomFlightConfig { bounds_min_m: [1.0, 1.0, 0.3], ..Default::default() }.flight(1).unwrap_err();
+        assert!(matches!(e, SimConfigError::Inconsistent { section: "random flight", .. }), "{e}");
     }
 }

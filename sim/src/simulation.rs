@@ -90,8 +90,7 @@ pub fn simulate(cfg: &SimConfig) -> Result<Simulation, SimError> {
     let flight: Flight = match cfg.scenario {
         Scenario::Mission => cfg.mission.flight(),
         Scenario::Random => cfg.random_flight.flight(stream_seed(cfg.seed, Stream::Flight)),
-    }
-    .map_err(SimError::Config)?;
+    }?;
     let start = Time::from_secs_f64(cfg.start_time_s);
     let world = World::generate(&cfg.world, stream_seed(cfg.seed, Stream::World));
     let m = &cfg.radar.mounting;

@@ -2,6 +2,7 @@
 //! surface points, plus a few strong objects (corner reflectors and boxes).
 //! Everything is drawn from the seed, so a seed gives the same room every time.
 
+use super::error::{Section, SimConfigError};
 use super::rng::SimRng;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -91,15 +92,22 @@ impl Default for WorldConfig {
 }
 
 impl WorldConfig {
-    pub fn validate(&self) -> Result<(), String> {
-        let finite_all = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if !finite_all(&self.room_min_m) || !self.room_size_m.iter().all(|s| s.is_finite() && *s > 0.0) {
-            return Err("world: room_min_m must be finite and room_size_m positive".into());
+    /// Checks every setting; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), SimConfigError> {
+        let s = Section("world");
+        for x in self.room_min_m {
+            s.check(x.is_finite(), "room_min_m", "finite", x)?;
         }
-        let dens =
-            [self.floor_density_per_m2, self.wall_density_per_m2, self.ceiling_density_per_m2, self.box_density_per_m2];
-        if !dens.iter().all(|d| d.is_finite() && (0.0..=1000.0).contains(d)) {
-            return Err("world: densities must be in [0, 1000] points per m^2".into());
+        for x in self.room_size_m {
+            s.check(x.is_finite() && x > 0.0, "room_size_m", "positive", x)?;
+        }
+        for (name, d) in [
+            ("floor_density_per_m2", self.floor_density_per_m2),
+            ("wall_density_per_m2", self.wall_density_per_m2),
+            ("ceiling_density_per_m2", self.ceiling_density_per_m2),
+            ("box_density_per_m2", self.box_density_per_m2),
+        ] {
+            s.check(d.is_finite() && (0.0..=1000.0).contains(&d), name, "in [0, 1000] points per m^2", d)?;
         }
         for (name, r) in [
             ("surface_reflectivity", self.surface_reflectivity),
@@ -107,28 +115,27 @@ impl WorldConfig {
             ("box_size_m", self.box_size_m),
             ("box_reflectivity", self.box_reflectivity),
         ] {
-            if !(finite_all(&r) && r[0] >= 0.0 && r[0] <= r[1]) {
-                return Err(format!("world: {name} must be a range [low, high] with 0 <= low <= high"));
-            }
+            let ok = r.iter().all(|x| x.is_finite()) && r[0] >= 0.0 && r[0] <= r[1];
+            s.check_interval(ok, name, "a range [low, high] with 0 <= low <= high", r)?;
         }
-        if !(self.corner_reflectivity.is_finite() && self.corner_reflectivity >= 0.0) {
-            return Err("world: corner_reflectivity must be non-negative".into());
-        }
-        if self.corner_reflectors > 10_000 || self.boxes > 10_000 {
-            return Err("world: at most 10000 corner reflectors and boxes".into());
+        let c = self.corner_reflectivity;
+        s.check(c.is_finite() && c >= 0.0, "corner_reflectivity", "non-negative", c)?;
+        for (name, n) in [("corner_reflectors", self.corner_reflectors), ("boxes", self.boxes)] {
+            s.check(n <= 10_000, name, "at most 10000", n as f64)?;
         }
         let room = self.room_size_m;
         let c = self.object_clearance_m;
-        if !(c.is_finite() && c >= 0.0)
-            || room[0] <= 2.0 * c + self.box_size_m[1]
-            || room[1] <= 2.0 * c + self.box_size_m[1]
-        {
-            return Err("world: the room is too small for objects with this clearance".into());
-        }
-        if self.corner_height_m[1] >= room[2] || self.box_size_m[1] >= room[2] {
-            return Err("world: objects must be lower than the room".into());
-        }
-        Ok(())
+        s.check(c.is_finite() && c >= 0.0, "object_clearance_m", "non-negative", c)?;
+        let footprint = 2.0 * c + self.box_size_m[1];
+        s.check_rule(
+            room[0] > footprint && room[1] > footprint,
+            "the room is too small for objects with this clearance \
+             (room_size_m x and y must exceed 2 object_clearance_m + the largest box_size_m)",
+        )?;
+        s.check_rule(
+            self.corner_height_m[1] < room[2] && self.box_size_m[1] < room[2],
+            "objects must be lower than the room (corner_height_m and box_size_m below room_size_m z)",
+        )
     }
 }
 

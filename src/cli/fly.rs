@@ -146,8 +146,14 @@ pub fn fly_command(args: &FlyArgs) -> CliResult<()> {
         let seed = args.seed.wrapping_add(i);
         let cfg = FlyConfig { seed, ..base.clone() };
         let offset = mission_s * i as f64;
-        let flight = fly(&cfg, &mut |t| bar.set_position((offset + t) as u64))
-            .map_err(|e| CliError::internal(format!("mission {} (seed {seed}): {e}", i + 1)))?;
+        let flight = fly(&cfg, &mut |t| bar.set_position((offset + t) as u64)).map_err(|e| {
+            let message = format!("mission {} (seed {seed}): {e}", i + 1);
+            if e.is_bad_input() {
+                CliError::input(message)
+            } else {
+                CliError::internal(message)
+            }
+        })?;
         let metrics = mission_metrics(&flight).map_err(CliError::internal)?;
         if !metrics.completed {
             failures.push(format!("mission {} (seed {seed}): {}", i + 1, metrics.outcome));

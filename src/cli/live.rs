@@ -73,7 +73,7 @@ pub struct LiveArgs {
     pub duration: Option<f64>,
 }
 
-fn parse_link(s: &str) -> Result<AutopilotLink, String> {
+fn parse_link(s: &str) -> Result<AutopilotLink, rio_live::AutopilotLinkError> {
     s.parse()
 }
 

@@ -21,6 +21,6 @@ pub mod sweep;
 pub use aggregate::{aggregate, Comparison, MetricSummaries, MonteCarloReport, VariantReport};
 pub use calibration_offset::{BadCalibrationOffset, CalibrationOffset};
 pub use consistency::{average_nees_bounds, consistency, Consistency};
-pub use runner::{run_all, run_seed, MonteCarloConfig, RunRecord};
+pub use runner::{run_all, run_seed, MonteCarloConfig, RunFailure, RunRecord};
 pub use stats::Summary;
 pub use sweep::{MeanStd, SweepRow};

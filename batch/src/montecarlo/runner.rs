@@ -2,11 +2,11 @@
 //! (rayon).
 
 use super::calibration_offset::CalibrationOffset;
-use crate::run::{run, Estimate, Start};
+use crate::run::{run, Estimate, RunError, Start};
 use crate::EstimatorNoise;
 use rio::{Ablation, RioConfig};
-use rio_eval::{evaluate_with_covariances, nees, EvalOptions, Metrics};
-use rio_sim::{scale_sensor_noise, simulate, SimConfig};
+use rio_eval::{evaluate_with_covariances, nees, EvalError, EvalOptions, Metrics};
+use rio_sim::{scale_sensor_noise, simulate, BadNoiseScale, SimConfig, SimError};
 use sensors::StampedPose;
 use serde::Serialize;
 use std::collections::HashMap;
@@ -59,11 +59,28 @@ pub struct RunRecord {
     pub variant: Ablation,
     /// The run's metrics against the simulated ground truth (`None` if it failed).
     pub metrics: Option<Metrics>,
-    /// Why the run failed, if it did.
+    /// Why the run failed, if it did (a [`RunFailure`] in words, as montecarlo.json keeps it).
     pub error: Option<String>,
     /// (time, ns) and position NEES at every estimate with a ground-truth pose at the same stamp.
     #[serde(skip)]
     pub position_nees: Vec<(i64, f64)>,
+}
+
+/// Why one run failed: the step that failed, and its error.
+#[derive(Debug, thiserror::Error)]
+pub enum RunFailure {
+    /// The noise scale cannot be applied to the simulator's settings.
+    #[error(transparent)]
+    NoiseScale(#[from] BadNoiseScale),
+    /// The simulation failed.
+    #[error("simulation: {0}")]
+    Simulation(#[from] SimError),
+    /// The estimator failed.
+    #[error("estimator: {0}")]
+    Estimator(#[from] RunError),
+    /// The estimate cannot be evaluated against the ground truth.
+    #[error("evaluation: {0}")]
+    Evaluation(#[from] EvalError),
 }
 
 /// Runs every scale, seed and variant; `jobs` threads (default: rayon's, one per core),
@@ -93,31 +110,31 @@ pub fn run_seed(
     seed: u64,
     progress: &(dyn Fn() + Sync),
 ) -> Vec<RunRecord> {
-    let failed = |variant, e: String| RunRecord {
+    let failed = |variant, e: &RunFailure| RunRecord {
         noise_scale,
         seed,
         variant,
         metrics: None,
-        error: Some(e),
+        error: Some(e.to_string()),
         position_nees: vec![],
     };
-    let fail_all = |e: String| -> Vec<RunRecord> {
+    let fail_all = |e: RunFailure| -> Vec<RunRecord> {
         config
             .variants
             .iter()
             .map(|&v| {
                 progress();
-                failed(v, e.clone())
+                failed(v, &e)
             })
             .collect()
     };
     let sim_config = match scale_sensor_noise(&SimConfig { seed, ..config.sim.clone() }, noise_scale) {
         Ok(c) => c,
-        Err(e) => return fail_all(e.to_string()),
+        Err(e) => return fail_all(e.into()),
     };
     let sim = match simulate(&sim_config) {
         Ok(s) => s,
-        Err(e) => return fail_all(format!("simulation: {e}")),
+        Err(e) => return fail_all(e.into()),
     };
     let records = sim.records();
     let truth = &sim.ground_truth;
@@ -135,17 +152,15 @@ pub fn run_seed(
                 estimator = offset.loosen_prior(estimator);
             }
             let start = Start::Rest { reference: truth.first().copied() };
-            let result = run(&records, &estimator, &initial_extrinsics, start)
-                .map_err(|e| format!("estimator: {e}"))
-                .and_then(|out| {
+            let result =
+                run(&records, &estimator, &initial_extrinsics, start).map_err(RunFailure::from).and_then(|out| {
                     let (poses, covariances) = crate::run::estimated_poses(&out.estimates);
                     let options = EvalOptions {
                         calibration: Some((out.final_extrinsics, sim.extrinsics)),
                         nees_confidence: config.confidence,
                         ..EvalOptions::default()
                     };
-                    let metrics = evaluate_with_covariances(&poses, truth, &covariances, &options)
-                        .map_err(|e| format!("evaluation: {e}"))?;
+                    let metrics = evaluate_with_covariances(&poses, truth, &covariances, &options)?;
                     Ok((metrics, position_nees(&out.estimates, truth)))
                 });
             progress();
@@ -153,7 +168,7 @@ pub fn run_seed(
                 Ok((metrics, position_nees)) => {
                     RunRecord { noise_scale, seed, variant, metrics: Some(metrics), error: None, position_nees }
                 }
-                Err(e) => failed(variant, e),
+                Err(e) => failed(variant, &e),
             }
         })
         .collect()

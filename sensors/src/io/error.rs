@@ -1,5 +1,8 @@
 //! Errors of the readers and writers: each names the file, where in it, and what is wrong.
 
+use crate::io::pointcloud2::PointCloudError;
+use crate::io::ros::wire::WireError;
+use crate::io::ros1_bag::BagRecordError;
 use eskf::Time;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -57,6 +60,15 @@ pub enum ReadErrorKind {
     TopicSelection(String),
     #[error("cannot decode message: {0}")]
     BadMessage(String),
+    /// A message payload that does not decode (ROS 1 or CDR).
+    #[error("cannot decode message: {0}")]
+    Decode(#[from] WireError),
+    /// A sensor_msgs/PointCloud2 whose points cannot be read.
+    #[error("cannot decode message: {0}")]
+    PointCloud(#[from] PointCloudError),
+    /// A ROS 1 bag record that does not parse.
+    #[error("corrupt file: {0}")]
+    BagRecord(#[from] BagRecordError),
     #[error(
         "{stream} record at t={time} is {late_s:.6} s older than an already emitted record \
          (reorder window {window_s} s)"

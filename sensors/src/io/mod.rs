@@ -29,7 +29,7 @@ pub mod ros;
 pub mod ros1_bag;
 pub mod ros2_bag;
 
-pub use pointcloud2::{CloudLayout, FieldNames, PointCloud2, PointField};
+pub use pointcloud2::{CloudLayout, FieldNames, PointCloud2, PointCloudError, PointField};
 pub use ros::{RadarFrame, RosReadOptions, RosWriteOptions, StampSource, TriggerFrame};
 pub use ros1_bag::{Ros1BagReader, Ros1BagWriter};
 pub use ros2_bag::{is_ros2_bag, open_ros2_bag};

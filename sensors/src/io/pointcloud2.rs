@@ -52,6 +52,87 @@ pub struct FieldNames {
     pub intensity: Option<String>,
 }
 
+/// Why the points of a cloud cannot be read: which field or size is inconsistent.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum PointCloudError {
+    /// A field's datatype is none of sensor_msgs/PointField's eight.
+    #[error("field `{field}` has unknown datatype {datatype}")]
+    UnknownDatatype {
+        /// The field's name.
+        field: String,
+        /// Its datatype code.
+        datatype: u8,
+    },
+    /// A field with no element.
+    #[error("field `{field}` has count 0")]
+    ZeroCount {
+        /// The field's name.
+        field: String,
+    },
+    /// A field that reaches past the end of a point.
+    #[error("field `{field}` (offset {offset}, {size} bytes) does not fit in point_step {point_step}")]
+    FieldOutsidePoint {
+        /// The field's name.
+        field: String,
+        /// Its offset in the point, bytes.
+        offset: u32,
+        /// Its size, bytes.
+        size: usize,
+        /// The size of a point, bytes.
+        point_step: u32,
+    },
+    /// A field that is needed (x, y, z, or one named in [`FieldNames`]) is not in the cloud.
+    #[error("no field `{field}` (fields: {})", fields.join(", "))]
+    MissingField {
+        /// The field looked for.
+        field: String,
+        /// The cloud's fields.
+        fields: Vec<String>,
+    },
+    /// No field has any of the [`DOPPLER_FIELDS`] names, and none was named.
+    #[error(
+        "no Doppler field (tried {}; fields: {}); name it with the doppler field option",
+        DOPPLER_FIELDS.join(", "),
+        fields.join(", ")
+    )]
+    NoDopplerField {
+        /// The cloud's fields.
+        fields: Vec<String>,
+    },
+    /// Points of zero size in a cloud that has points.
+    #[error("point_step is 0")]
+    ZeroPointStep,
+    /// A row shorter than its points.
+    #[error("row_step {row_step} is less than width {width} x point_step {point_step}")]
+    RowTooShort {
+        /// Bytes per row.
+        row_step: u32,
+        /// Points per row.
+        width: u32,
+        /// Bytes per point.
+        point_step: u32,
+    },
+    /// Fewer data bytes than the rows need.
+    #[error(
+        "data has {len} bytes, height {height} x row_step {row_step} (width {width}, point_step {point_step}) \
+         needs {needed}"
+    )]
+    DataTooShort {
+        /// Bytes of data.
+        len: usize,
+        /// Rows.
+        height: u32,
+        /// Bytes per row.
+        row_step: u32,
+        /// Points per row.
+        width: u32,
+        /// Bytes per point.
+        point_step: u32,
+        /// Bytes the rows need.
+        needed: usize,
+    },
+}
+
 #[derive(Clone, Copy)]
 struct Accessor {
     offset: usize,
@@ -100,28 +181,34 @@ pub struct DecodedPoints {
 }
 
 impl PointCloud2 {
-    fn accessor(&self, name: &str) -> Result<Option<Accessor>, String> {
+    fn accessor(&self, name: &str) -> Result<Option<Accessor>, PointCloudError> {
         let Some(f) = self.fields.iter().find(|f| f.name == name) else { return Ok(None) };
-        let size = size_of(f.datatype).ok_or_else(|| format!("field `{name}` has unknown datatype {}", f.datatype))?;
+        let size = size_of(f.datatype)
+            .ok_or_else(|| PointCloudError::UnknownDatatype { field: name.into(), datatype: f.datatype })?;
         if f.count == 0 {
-            return Err(format!("field `{name}` has count 0"));
+            return Err(PointCloudError::ZeroCount { field: name.into() });
         }
         if f.offset as usize + size > self.point_step as usize {
-            return Err(format!(
-                "field `{name}` (offset {}, {} bytes) does not fit in point_step {}",
-                f.offset, size, self.point_step
-            ));
+            return Err(PointCloudError::FieldOutsidePoint {
+                field: name.into(),
+                offset: f.offset,
+                size,
+                point_step: self.point_step,
+            });
         }
         Ok(Some(Accessor { offset: f.offset as usize, datatype: f.datatype }))
     }
 
-    fn field_list(&self) -> String {
-        self.fields.iter().map(|f| f.name.as_str()).collect::<Vec<_>>().join(", ")
+    fn field_names(&self) -> Vec<String> {
+        self.fields.iter().map(|f| f.name.clone()).collect()
     }
 
     /// Decodes the points; an error says what is inconsistent (missing fields, sizes).
-    pub fn radar_points(&self, names: &FieldNames) -> Result<DecodedPoints, String> {
-        let req = |n: &str| self.accessor(n)?.ok_or_else(|| format!("no field `{n}` (fields: {})", self.field_list()));
+    pub fn radar_points(&self, names: &FieldNames) -> Result<DecodedPoints, PointCloudError> {
+        let req = |n: &str| {
+            self.accessor(n)?
+                .ok_or_else(|| PointCloudError::MissingField { field: n.into(), fields: self.field_names() })
+        };
         let (x, y, z) = (req("x")?, req("y")?, req("z")?);
         let doppler = match &names.doppler {
             Some(n) => req(n)?,
@@ -133,13 +220,7 @@ impl PointCloud2 {
                         break;
                     }
                 }
-                found.ok_or_else(|| {
-                    format!(
-                        "no Doppler field (tried {}; fields: {}); name it with the doppler field option",
-                        DOPPLER_FIELDS.join(", "),
-                        self.field_list()
-                    )
-                })?
+                found.ok_or_else(|| PointCloudError::NoDopplerField { fields: self.field_names() })?
             }
         };
         let intensity = match &names.intensity {
@@ -159,17 +240,25 @@ impl PointCloud2 {
         let step = self.point_step as usize;
         let row = self.row_step as usize;
         if w * h > 0 && step == 0 {
-            return Err("point_step is 0".into());
+            return Err(PointCloudError::ZeroPointStep);
         }
         if w.checked_mul(step).is_none_or(|n| n > row) && h > 0 && w > 0 {
-            return Err(format!("row_step {row} is less than width {w} x point_step {step}"));
+            return Err(PointCloudError::RowTooShort {
+                row_step: self.row_step,
+                width: self.width,
+                point_step: self.point_step,
+            });
         }
         let needed = if w * h == 0 { 0 } else { (h - 1).saturating_mul(row).saturating_add(w * step) };
         if needed > self.data.len() {
-            return Err(format!(
-                "data has {} bytes, height {h} x row_step {row} (width {w}, point_step {step}) needs {needed}",
-                self.data.len()
-            ));
+            return Err(PointCloudError::DataTooShort {
+                len: self.data.len(),
+                height: self.height,
+                row_step: self.row_step,
+                width: self.width,
+                point_step: self.point_step,
+                needed,
+            });
         }
         let big = self.is_bigendian;
         let mut out = DecodedPoints { points: Vec::with_capacity(w * h), non_finite_skipped: 0 };

@@ -252,7 +252,7 @@ impl McapReader {
                         if enc != "cdr" {
                             return Err(ReadErrorKind::Unsupported(format!("message encoding `{enc}`, expected cdr")));
                         }
-                        let d = cdr::decoder(data).map_err(ReadErrorKind::BadMessage)?;
+                        let d = cdr::decoder(data)?;
                         conv.convert(role, time, d, report)
                     })();
                     return match res {

@@ -235,7 +235,7 @@ impl RosConverter {
             Role::GroundTruth => Self::pose(record_time, &mut d).map(Some),
             Role::Baro => Self::baro(record_time, &mut d).map(Some),
             Role::Trigger => {
-                let h = msgs::decode_header(&mut d).map_err(ReadErrorKind::BadMessage)?;
+                let h = msgs::decode_header(&mut d)?;
                 self.trigger.on_trigger(if h.stamp == Time::ZERO { record_time } else { h.stamp });
                 Ok(None)
             }
@@ -243,7 +243,7 @@ impl RosConverter {
     }
 
     fn imu(&mut self, record_time: Time, d: &mut Decoder, report: &mut ReadReport) -> Result<Record, ReadErrorKind> {
-        let m = msgs::decode_imu(d).map_err(ReadErrorKind::BadMessage)?;
+        let m = msgs::decode_imu(d)?;
         let src = self.stamp_source(false, m.header.stamp, report);
         let t = match src {
             StampSource::RecordTime => record_time,
@@ -264,7 +264,7 @@ impl RosConverter {
         d: &mut Decoder,
         report: &mut ReadReport,
     ) -> Result<Option<Record>, ReadErrorKind> {
-        let c = msgs::decode_pointcloud2(d).map_err(ReadErrorKind::BadMessage)?;
+        let c = msgs::decode_pointcloud2(d)?;
         let src = self.stamp_source(true, c.header.stamp, report);
         let t = match src {
             StampSource::RecordTime => record_time,
@@ -276,7 +276,7 @@ impl RosConverter {
             }
             _ => Self::stamp_or_err(c.header.stamp, "point cloud")?,
         };
-        let mut dec = c.radar_points(&self.opts.fields).map_err(ReadErrorKind::BadMessage)?;
+        let mut dec = c.radar_points(&self.opts.fields)?;
         if dec.non_finite_skipped > 0 {
             report.non_finite_points_skipped += dec.non_finite_skipped as u64;
             report.warn(Warning::NonFinitePointsSkipped { time: t, count: dec.non_finite_skipped });
@@ -291,7 +291,7 @@ impl RosConverter {
     }
 
     fn pose(record_time: Time, d: &mut Decoder) -> Result<Record, ReadErrorKind> {
-        let m = msgs::decode_pose_stamped(d).map_err(ReadErrorKind::BadMessage)?;
+        let m = msgs::decode_pose_stamped(d)?;
         if let Some(x) = m.position.iter().chain(m.orientation.iter()).find(|x| !x.is_finite()) {
             return Err(ReadErrorKind::NonFinite { column: "geometry_msgs/PoseStamped".into(), value: x.to_string() });
         }
@@ -306,7 +306,7 @@ impl RosConverter {
 
     /// A barometer reading, at its header stamp (the record time where that is zero).
     fn baro(record_time: Time, d: &mut Decoder) -> Result<Record, ReadErrorKind> {
-        let m = msgs::decode_fluid_pressure(d).map_err(ReadErrorKind::BadMessage)?;
+        let m = msgs::decode_fluid_pressure(d)?;
         let column = "sensor_msgs/FluidPressure.fluid_pressure";
         let p = m.fluid_pressure;
         if !p.is_finite() {

@@ -2,7 +2,7 @@
 //! type names, ROS 1 MD5 sums and full message definitions (as `rosbag record` and
 //! `ros2 bag record` store them).
 
-use super::wire::{Decoder, Dialect, Encoder};
+use super::wire::{Decoder, Dialect, Encoder, WireError};
 use crate::io::pointcloud2::{PointCloud2, PointField};
 use eskf::Time;
 
@@ -134,7 +134,8 @@ const CLOUD: &str = "Header header\nuint32 height\nuint32 width\nPointField[] fi
 const FLUID_PRESSURE: &str = "Header header\nfloat64 fluid_pressure\nfloat64 variance\n";
 const FIELD: &str = "uint8 INT8    = 1\nuint8 UINT8   = 2\nuint8 INT16   = 3\nuint8 UINT16  = 4\nuint8 INT32   = 5\nuint8 UINT32  = 6\nuint8 FLOAT32 = 7\nuint8 FLOAT64 = 8\nstring name\nuint32 offset\nuint8  datatype\nuint32 count\n";
 
-pub fn decode_header(d: &mut Decoder) -> Result<Header, String> {
+/// Decodes a std_msgs/Header.
+pub fn decode_header(d: &mut Decoder) -> Result<Header, WireError> {
     let seq = if d.dialect == Dialect::Ros1 { d.u32()? } else { 0 };
     Ok(Header { seq, stamp: d.time()?, frame_id: d.string()? })
 }
@@ -147,7 +148,7 @@ pub fn encode_header(e: &mut Encoder, h: &Header) {
     e.string(&h.frame_id);
 }
 
-fn f64s<const N: usize>(d: &mut Decoder) -> Result<[f64; N], String> {
+fn f64s<const N: usize>(d: &mut Decoder) -> Result<[f64; N], WireError> {
     let mut a = [0.0; N];
     for v in a.iter_mut() {
         *v = d.f64()?;
@@ -155,7 +156,8 @@ fn f64s<const N: usize>(d: &mut Decoder) -> Result<[f64; N], String> {
     Ok(a)
 }
 
-pub fn decode_imu(d: &mut Decoder) -> Result<ImuMsg, String> {
+/// Decodes a sensor_msgs/Imu (the covariances are read and dropped).
+pub fn decode_imu(d: &mut Decoder) -> Result<ImuMsg, WireError> {
     let header = decode_header(d)?;
     let orientation = f64s::<4>(d)?;
     f64s::<9>(d)?;
@@ -178,7 +180,8 @@ pub fn encode_imu(e: &mut Encoder, m: &ImuMsg) {
     (0..9).for_each(|_| e.f64(0.0));
 }
 
-pub fn decode_pose_stamped(d: &mut Decoder) -> Result<PoseStampedMsg, String> {
+/// Decodes a geometry_msgs/PoseStamped.
+pub fn decode_pose_stamped(d: &mut Decoder) -> Result<PoseStampedMsg, WireError> {
     Ok(PoseStampedMsg { header: decode_header(d)?, position: f64s::<3>(d)?, orientation: f64s::<4>(d)? })
 }
 
@@ -187,7 +190,8 @@ pub fn encode_pose_stamped(e: &mut Encoder, m: &PoseStampedMsg) {
     m.position.iter().chain(m.orientation.iter()).for_each(|v| e.f64(*v));
 }
 
-pub fn decode_fluid_pressure(d: &mut Decoder) -> Result<FluidPressureMsg, String> {
+/// Decodes a sensor_msgs/FluidPressure.
+pub fn decode_fluid_pressure(d: &mut Decoder) -> Result<FluidPressureMsg, WireError> {
     Ok(FluidPressureMsg { header: decode_header(d)?, fluid_pressure: d.f64()?, variance: d.f64()? })
 }
 
@@ -197,7 +201,8 @@ pub fn encode_fluid_pressure(e: &mut Encoder, m: &FluidPressureMsg) {
     e.f64(m.variance);
 }
 
-pub fn decode_pointcloud2(d: &mut Decoder) -> Result<PointCloud2, String> {
+/// Decodes a sensor_msgs/PointCloud2 (its points are read by [`PointCloud2::radar_points`]).
+pub fn decode_pointcloud2(d: &mut Decoder) -> Result<PointCloud2, WireError> {
     let header = decode_header(d)?;
     let height = d.u32()?;
     let width = d.u32()?;

@@ -3,6 +3,7 @@
 //! Topics are found from the connection records of the index section (at `index_pos`); a bag
 //! without one (e.g. a recording that was killed) is scanned once for them first.
 
+use super::error::BagRecordError;
 use super::records::*;
 use crate::data::{Extrinsics, Record};
 use crate::io::calibration_toml::read_calibration;
@@ -89,31 +90,40 @@ impl BagFile {
 }
 
 fn fields(h: &[u8], path: &Path, at: u64) -> Result<Fields, ReadError> {
-    Fields::parse(h).map_err(|m| ReadError::new(path, Location::Byte(at), ReadErrorKind::Corrupt(m)))
+    Fields::parse(h).map_err(|e| corrupt(path, at, e))
+}
+
+/// A record at byte `at` of `path` that does not parse.
+fn corrupt(path: &Path, at: u64, e: BagRecordError) -> ReadError {
+    ReadError::new(path, Location::Byte(at), e.into())
 }
 
 /// (conn id, topic, type) of a connection record.
-fn connection(f: &Fields, data: &[u8]) -> Result<(u32, String, String), String> {
+fn connection(f: &Fields, data: &[u8]) -> Result<(u32, String, String), BagRecordError> {
     let conn = f.u32("conn")?;
     let topic = f.string("topic")?;
     let ty = Fields::parse(data)?.string("type")?;
     Ok((conn, topic, ty))
 }
 
-fn decompress(compression: &str, data: &[u8], size: u32) -> Result<Vec<u8>, String> {
+fn decompress(compression: &str, data: &[u8], size: u32) -> Result<Vec<u8>, BagRecordError> {
     let mut out = Vec::with_capacity(size as usize);
     match compression {
         "none" => out.extend_from_slice(data),
         "lz4" => {
-            lz4::Decoder::new(data).and_then(|mut d| d.read_to_end(&mut out)).map_err(|e| format!("lz4 chunk: {e}"))?;
+            lz4::Decoder::new(data)
+                .and_then(|mut d| d.read_to_end(&mut out))
+                .map_err(|source| BagRecordError::Decompress { compression: "lz4", source })?;
         }
         "bz2" => {
-            bzip2::read::BzDecoder::new(data).read_to_end(&mut out).map_err(|e| format!("bz2 chunk: {e}"))?;
+            bzip2::read::BzDecoder::new(data)
+                .read_to_end(&mut out)
+                .map_err(|source| BagRecordError::Decompress { compression: "bz2", source })?;
         }
-        other => return Err(format!("chunk compression `{other}` is not supported")),
+        other => return Err(BagRecordError::UnsupportedCompression { compression: other.into() }),
     }
     if out.len() != size as usize {
-        return Err(format!("chunk decompresses to {} bytes, its header says {size}", out.len()));
+        return Err(BagRecordError::ChunkSize { actual: out.len(), expected: size });
     }
     Ok(out)
 }
@@ -143,13 +153,12 @@ impl BagStream {
         report: &mut ReadReport,
     ) -> Result<Option<(Record, Location)>, ReadError> {
         let path = self.file.path.clone();
-        let corrupt = |m: String| ReadError::new(&path, Location::Byte(at), ReadErrorKind::Corrupt(m));
+        let corrupt = |e: BagRecordError| corrupt(&path, at, e);
         let conn = f.u32("conn").map_err(corrupt)?;
         let time = f.time("time").map_err(corrupt)?;
         let index = self.msg_index;
         self.msg_index += 1;
-        let (topic, role) =
-            self.conns.get(&conn).ok_or_else(|| corrupt(format!("message on unknown connection {conn}")))?;
+        let (topic, role) = self.conns.get(&conn).ok_or_else(|| corrupt(BagRecordError::UnknownConnection { conn }))?;
         let loc = Location::Message { index, topic: topic.clone(), time };
         let Some(role) = *role else {
             report.messages_ignored += 1;
@@ -178,9 +187,8 @@ impl BagStream {
         let at = self.chunk_at;
         let chunk = std::mem::take(&mut self.chunk);
         let res = (|| {
-            let (h, d, n) = split_record(&chunk[self.chunk_pos..]).map_err(|m| {
-                ReadError::new(&self.file.path, Location::Byte(at), ReadErrorKind::Corrupt(format!("in chunk: {m}")))
-            })?;
+            let (h, d, n) = split_record(&chunk[self.chunk_pos..])
+                .map_err(|e| corrupt(&self.file.path, at, BagRecordError::InChunk(Box::new(e))))?;
             self.chunk_pos += n;
             let f = fields(h, &self.file.path, at)?;
             self.inner_record(&f, d, at, report)
@@ -191,7 +199,7 @@ impl BagStream {
 
     fn inner_record(&mut self, f: &Fields, d: &[u8], at: u64, report: &mut ReadReport) -> Result<Step, ReadError> {
         let path = self.file.path.clone();
-        let corrupt = |m: String| ReadError::new(&path, Location::Byte(at), ReadErrorKind::Corrupt(m));
+        let corrupt = |e: BagRecordError| corrupt(&path, at, e);
         match f.op().map_err(corrupt)? {
             OP_MSG_DATA => Ok(match self.message(f, d, at, report)? {
                 Some((r, l)) => Step::Record(r, l),
@@ -210,12 +218,12 @@ impl BagStream {
         let Some((at, raw)) = self.file.next_record()? else { return Ok(Step::End) };
         let path = self.file.path.clone();
         let f = fields(&raw.header, &path, at)?;
-        let corrupt = |m: String| ReadError::new(&path, Location::Byte(at), ReadErrorKind::Corrupt(m));
+        let corrupt = |e: BagRecordError| corrupt(&path, at, e);
         if f.op().map_err(corrupt)? == OP_CHUNK {
             let comp = f.string("compression").map_err(corrupt)?;
             let size = f.u32("size").map_err(corrupt)?;
             if size as u64 > MAX_CHUNK {
-                return Err(corrupt(format!("chunk of {size} bytes is implausibly large")));
+                return Err(corrupt(BagRecordError::ChunkTooLarge { size }));
             }
             self.chunk = decompress(&comp, &raw.data, size).map_err(corrupt)?;
             self.chunk_pos = 0;
@@ -254,9 +262,9 @@ impl Ros1BagReader {
         let (at, raw) =
             file.next_record()?.ok_or_else(|| file.err(13, ReadErrorKind::Truncated("no bag header record".into())))?;
         let f = fields(&raw.header, &path, at)?;
-        let corrupt = |m: String| ReadError::new(&path, Location::Byte(at), ReadErrorKind::Corrupt(m));
+        let corrupt = |e: BagRecordError| corrupt(&path, at, e);
         if f.op().map_err(corrupt)? != OP_BAG_HEADER {
-            return Err(corrupt("first record is not the bag header".into()));
+            return Err(corrupt(BagRecordError::NotBagHeader));
         }
         let index_pos = f.u64("index_pos").map_err(corrupt)?;
         let data_start = file.pos;
@@ -291,7 +299,7 @@ impl Ros1BagReader {
         file.seek(if indexed { index_pos } else { data_start })?;
         while let Some((at, raw)) = file.next_record()? {
             let f = fields(&raw.header, &file.path, at)?;
-            let corrupt = |m: String| ReadError::new(&file.path, Location::Byte(at), ReadErrorKind::Corrupt(m));
+            let corrupt = |e: BagRecordError| corrupt(&file.path, at, e);
             match f.op().map_err(corrupt)? {
                 OP_CONNECTION => {
                     let (c, t, ty) = connection(&f, &raw.data).map_err(corrupt)?;

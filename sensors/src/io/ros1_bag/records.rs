@@ -1,6 +1,7 @@
 //! ROS bag v2.0 records: `header_len u32, header (fields), data_len u32, data`, where each
 //! header field is `len u32, name=value`. Integers are little-endian.
 
+use super::error::BagRecordError;
 use eskf::Time;
 
 pub const MAGIC: &[u8] = b"#ROSBAG V2.0\n";
@@ -20,56 +21,63 @@ pub const MAX_HEADER_LEN: u32 = 16 << 20;
 pub struct Fields(pub Vec<(String, Vec<u8>)>);
 
 impl Fields {
-    pub fn parse(mut b: &[u8]) -> Result<Fields, String> {
+    /// Parses a record header.
+    pub fn parse(mut b: &[u8]) -> Result<Fields, BagRecordError> {
         let mut v = Vec::new();
         while !b.is_empty() {
             if b.len() < 4 {
-                return Err("header field length cut short".into());
+                return Err(BagRecordError::FieldLengthCutShort);
             }
             let n = u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize;
             b = &b[4..];
             if n > b.len() {
-                return Err(format!("header field of {n} bytes exceeds the {} left", b.len()));
+                return Err(BagRecordError::FieldTooLong { len: n, left: b.len() });
             }
             let (f, rest) = b.split_at(n);
             b = rest;
-            let eq = f.iter().position(|&c| c == b'=').ok_or("header field without `=`")?;
+            let eq = f.iter().position(|&c| c == b'=').ok_or(BagRecordError::FieldWithoutEquals)?;
             let name = String::from_utf8_lossy(&f[..eq]).into_owned();
             v.push((name, f[eq + 1..].to_vec()));
         }
         Ok(Fields(v))
     }
 
-    pub fn get(&self, name: &str) -> Result<&[u8], String> {
+    /// The value of the field `name`.
+    pub fn get(&self, name: &str) -> Result<&[u8], BagRecordError> {
         self.0
             .iter()
             .find(|(n, _)| n == name)
             .map(|(_, v)| v.as_slice())
-            .ok_or_else(|| format!("record header has no `{name}` field"))
+            .ok_or_else(|| BagRecordError::MissingField { name: name.into() })
     }
 
-    fn fixed<const N: usize>(&self, name: &str) -> Result<[u8; N], String> {
+    fn fixed<const N: usize>(&self, name: &str) -> Result<[u8; N], BagRecordError> {
         let v = self.get(name)?;
-        v.try_into().map_err(|_| format!("field `{name}` has {} bytes, expected {N}", v.len()))
+        v.try_into().map_err(|_| BagRecordError::FieldSize { name: name.into(), len: v.len(), expected: N })
     }
 
-    pub fn op(&self) -> Result<u8, String> {
+    /// The record's op code.
+    pub fn op(&self) -> Result<u8, BagRecordError> {
         Ok(self.fixed::<1>("op")?[0])
     }
-    pub fn u32(&self, name: &str) -> Result<u32, String> {
+    /// A `uint32` field.
+    pub fn u32(&self, name: &str) -> Result<u32, BagRecordError> {
         Ok(u32::from_le_bytes(self.fixed(name)?))
     }
-    pub fn u64(&self, name: &str) -> Result<u64, String> {
+    /// A `uint64` field.
+    pub fn u64(&self, name: &str) -> Result<u64, BagRecordError> {
         Ok(u64::from_le_bytes(self.fixed(name)?))
     }
-    pub fn time(&self, name: &str) -> Result<Time, String> {
+    /// A time field (u32 sec, u32 nsec).
+    pub fn time(&self, name: &str) -> Result<Time, BagRecordError> {
         let b: [u8; 8] = self.fixed(name)?;
         let sec = u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as i64;
         let nsec = u32::from_le_bytes([b[4], b[5], b[6], b[7]]) as i64;
         Ok(Time(sec * 1_000_000_000 + nsec))
     }
-    pub fn string(&self, name: &str) -> Result<String, String> {
-        String::from_utf8(self.get(name)?.to_vec()).map_err(|_| format!("field `{name}` is not UTF-8"))
+    /// A text field.
+    pub fn string(&self, name: &str) -> Result<String, BagRecordError> {
+        String::from_utf8(self.get(name)?.to_vec()).map_err(|_| BagRecordError::FieldNotUtf8 { name: name.into() })
     }
 }
 
@@ -103,15 +111,15 @@ pub fn push_record(out: &mut Vec<u8>, header: &[u8], data: &[u8]) {
 }
 
 /// Splits one record off an in-memory buffer (a chunk's content): (header, data, total length).
-pub fn split_record(b: &[u8]) -> Result<(&[u8], &[u8], usize), String> {
-    let rd = |at: usize| -> Result<usize, String> {
+pub fn split_record(b: &[u8]) -> Result<(&[u8], &[u8], usize), BagRecordError> {
+    let rd = |at: usize| -> Result<usize, BagRecordError> {
         b.get(at..at + 4)
             .map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]) as usize)
-            .ok_or_else(|| "record length cut short".to_string())
+            .ok_or(BagRecordError::LengthCutShort)
     };
     let hl = rd(0)?;
-    let h = b.get(4..4 + hl).ok_or_else(|| format!("record header of {hl} bytes cut short"))?;
+    let h = b.get(4..4 + hl).ok_or(BagRecordError::HeaderCutShort { len: hl })?;
     let dl = rd(4 + hl)?;
-    let d = b.get(8 + hl..8 + hl + dl).ok_or_else(|| format!("record data of {dl} bytes cut short"))?;
+    let d = b.get(8 + hl..8 + hl + dl).ok_or(BagRecordError::DataCutShort { len: dl })?;
     Ok((h, d, 8 + hl + dl))
 }
