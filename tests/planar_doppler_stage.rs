@@ -14,7 +14,7 @@ use eskf::{check_jacobians, CheckOptions, Time};
 use nalgebra::{UnitQuaternion, Vector3};
 use planar_doppler::PlanarDoppler;
 use planar_doppler_stage::{PlanarDopplerConfig, PlanarDopplerStage, NAME};
-use rio::{RioConfig, RioEstimator, ScanReport};
+use rio::{EstimatorWarning, RioConfig, RioEstimator, ScanReport};
 use sensors::imu::{init_from_state, ImuState, InitSigmas, GRAVITY};
 use sensors::{Extrinsics, ImuSample, RadarPoint, RadarScan};
 
@@ -99,7 +99,12 @@ fn clutter_is_gated_and_a_point_without_azimuth_is_left_out() {
     for r in rest(&mut est, &[clutter, above]) {
         assert_eq!((r.updates(NAME).accepted, r.updates(NAME).rejected), (8, 1), "{r:?}");
         assert_eq!(r.value("planar_doppler_points"), Some(9.0));
-        assert!(r.warnings.iter().any(|w| w.contains("without an azimuth")), "{:?}", r.warnings);
+        assert!(
+            r.warnings.iter().any(|w| matches!(w, EstimatorWarning::Stage { stage: NAME, message }
+                if message.contains("without an azimuth"))),
+            "{:?}",
+            r.warnings
+        );
     }
     assert!(est.imu_state().v.norm() < 1e-3, "the clutter did not move the velocity: {}", est.imu_state().v);
 }

@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use rio::estimator::{EstimatorTiming, SampleReport};
 use rio::stages::BarometerStage;
 pub use rio::Estimate;
-use rio::{OnlineEstimator, RioConfig, ScanReport};
+use rio::{EstimatorWarning, OnlineEstimator, RioConfig, ScanReport};
 use sensors::imu::{
     define_world_frame, init_from_rest, init_from_state, ImuInit, ImuNoise, ImuState, InitSigmas, RestInitConfig,
 };
@@ -125,7 +125,8 @@ pub struct RunOutput {
     pub wall_s: f64,
     /// The estimator's own cost per IMU propagation and per scan.
     pub timing: EstimatorTiming,
-    pub warnings: Vec<String>,
+    /// The estimator's warnings about the input streams (the scans' are in `scans`).
+    pub warnings: Vec<EstimatorWarning>,
 }
 
 /// Runs the estimator over `records` (time-ordered), starting at `start`, with the

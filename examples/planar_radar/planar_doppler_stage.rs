@@ -70,7 +70,7 @@ impl ScanStage for PlanarDopplerStage {
         let (points, dropped): (Vec<RadarPoint>, Vec<RadarPoint>) =
             scan.points.iter().partition(|p| in_plane_direction(p).is_some());
         if !dropped.is_empty() {
-            report.warnings.push(format!("{} points without an azimuth left out of the planar Doppler", dropped.len()));
+            report.warn(format!("{} points without an azimuth left out of the planar Doppler", dropped.len()));
         }
         if points.is_empty() {
             report.note = Some("no point with an azimuth".into());

@@ -8,7 +8,7 @@
 
 use eskf::Time;
 use nalgebra::Vector3;
-use rio::{OnlineEstimator, RioConfig};
+use rio::{EstimatorWarning, OnlineEstimator, RioConfig};
 use sensors::imu::{define_world_frame, init_from_rest, ImuState, RestInitConfig};
 use sensors::{Extrinsics, ImuSample, RadarScan};
 
@@ -95,7 +95,8 @@ impl Observer {
         self.core.filter().extrinsics()
     }
 
-    pub fn take_warnings(&mut self) -> Vec<String> {
+    /// The estimator's warnings about the IMU stream, drained.
+    pub fn take_warnings(&mut self) -> Vec<EstimatorWarning> {
         self.core.take_warnings()
     }
 }

@@ -2,6 +2,7 @@
 //! they stamp it with.
 
 use sensors::{ImuSample, RadarScan};
+use std::fmt;
 use std::time::Instant;
 
 /// A monotonic host clock in ns, shared by the input threads (one origin for all).
@@ -33,6 +34,22 @@ impl Input {
             Input::Radar => "radar",
             Input::Autopilot => "autopilot",
         }
+    }
+}
+
+/// A warning of an input thread as the session keeps it. `Display` reads `INPUT: TEXT`
+/// (e.g. `radar: data port /dev/ttyACM1: broken pipe; reopening`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct InputWarning {
+    /// Which input said it.
+    pub input: Input,
+    /// What it said.
+    pub text: String,
+}
+
+impl fmt::Display for InputWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.input.name(), self.text)
     }
 }
 

@@ -11,7 +11,7 @@ pub mod session;
 pub mod status;
 
 pub use autopilot::{AutopilotError, AutopilotLink, AutopilotLinkError};
-pub use event::{HostClock, LiveEvent};
+pub use event::{HostClock, InputWarning, LiveEvent};
 pub use radar::RadarInput;
 pub use session::{run_session, SessionConfig, SessionOutcome};
 pub use status::{Phase, Status};

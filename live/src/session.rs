@@ -6,7 +6,7 @@
 //! stamp is moved by the clock offset ([`AutopilotClock`]), and the ODOMETRY sent back is
 //! stamped in the time the autopilot knows.
 
-use super::event::{HostClock, LiveEvent};
+use super::event::{HostClock, InputWarning, LiveEvent};
 use super::status::{Phase, Status, Window};
 use eskf::Time;
 use rio::{OnlineEstimator, RioConfig};
@@ -42,6 +42,8 @@ pub struct SessionOutcome {
     /// The last status.
     pub status: Status,
     pub scans_before_start: usize,
+    /// The input threads' warnings, in the order they came (the estimator's are in `run`).
+    pub input_warnings: Vec<InputWarning>,
 }
 
 /// Where the session is.
@@ -67,6 +69,7 @@ struct Session<'a, S: PacketSink> {
     distance: Window,
     warnings: usize,
     last_warning: Option<String>,
+    input_warnings: Vec<InputWarning>,
     scans_before_start: usize,
 }
 
@@ -109,6 +112,7 @@ pub fn run_session<S: PacketSink>(
         distance: Window::default(),
         warnings: 0,
         last_warning: None,
+        input_warnings: Vec::new(),
         scans_before_start: 0,
     };
     s.out.final_extrinsics = s.config.extrinsics;
@@ -127,7 +131,7 @@ pub fn run_session<S: PacketSink>(
     let status = s.status(began);
     s.finish(began)?;
     let run = matches!(s.stage, Stage::Running(_)).then_some(s.out);
-    Ok(SessionOutcome { run, status, scans_before_start: s.scans_before_start })
+    Ok(SessionOutcome { run, status, scans_before_start: s.scans_before_start, input_warnings: s.input_warnings })
 }
 
 impl<S: PacketSink> Session<'_, S> {
@@ -157,9 +161,9 @@ impl<S: PacketSink> Session<'_, S> {
             }
             LiveEvent::Warning { input, text } => {
                 self.warnings += 1;
-                let text = format!("{}: {text}", input.name());
-                self.out.warnings.push(text.clone());
-                self.last_warning = Some(text);
+                let warning = InputWarning { input, text };
+                self.last_warning = Some(warning.to_string());
+                self.input_warnings.push(warning);
             }
         }
         Ok(())

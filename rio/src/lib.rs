@@ -15,5 +15,5 @@ pub mod stages;
 pub mod trails;
 
 pub use config::{Ablation, RioConfig};
-pub use estimator::{RioEstimator, ScanReport};
+pub use estimator::{EstimatorWarning, RioEstimator, ScanReport};
 pub use online::{Estimate, OnlineEstimator, Output};

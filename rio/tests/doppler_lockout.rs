@@ -4,14 +4,14 @@
 //! `[updates] doppler_reset_after_scans` widens the velocity covariance after that many rejected
 //! scans in a row, and the estimate recovers.
 
-use rio::RioConfig;
+use rio::{EstimatorWarning, RioConfig};
 use rio_batch::run::{position_errors, run, Start};
 use rio_batch::EstimatorNoise;
 use rio_sim::{simulate, SimConfig};
 use sensors::Record;
 
 /// The largest position error after the event, m, and the scans' warnings.
-fn after_a_phantom_step(reset_after: usize) -> (f64, Vec<String>) {
+fn after_a_phantom_step(reset_after: usize) -> (f64, Vec<EstimatorWarning>) {
     let sim = simulate(&SimConfig::default()).expect("valid simulation");
     let t_event = sim.imu[0].t.0 + 20_000_000_000;
     let mut records = sim.records();
@@ -43,7 +43,8 @@ fn a_velocity_the_imu_model_missed_is_recovered_after_rejected_doppler_scans() {
     // On the defaults, as a user runs it: 0.20 m with the reset, 0.85 m without (at 2973302;
     // told the simulator's noise the filter is surer of its velocity: 0.18 m and 8.5 m).
     println!("largest error after the step: {with_reset:.3} m with the reset, {without:.3} m without");
-    assert!(warnings.iter().any(|w| w.contains("velocity covariance widened")), "{warnings:?}");
+    assert!(warnings.iter().any(|w| matches!(w, EstimatorWarning::VelocityReset { .. })), "{warnings:?}");
+    assert!(warnings.iter().any(|w| w.to_string().contains("velocity covariance widened")), "{warnings:?}");
     assert!(with_reset < 0.5, "with the reset: {with_reset} m");
     assert!(without > 2.0 * with_reset, "the reset matters: {without} m without it, {with_reset} m with");
 }

@@ -7,7 +7,7 @@
 //! truth.
 
 use nalgebra::Vector3;
-use rio::{RioConfig, RioEstimator, ScanReport};
+use rio::{EstimatorWarning, RioConfig, RioEstimator, ScanReport};
 use rio_sim::{simulate, Scenario, SimConfig, Simulation};
 use sensors::imu::{init_from_state, ImuState, InitSigmas};
 use sensors::{ImuSample, RadarPoint, RadarScan, Record, Time};
@@ -25,10 +25,15 @@ fn sim(cfg: &SimConfig) -> Simulation {
     simulate(cfg).expect("the simulation config is valid")
 }
 
+/// Whether `w` says a scan was processed late (at the state's time).
+fn is_late_scan(w: &EstimatorWarning) -> bool {
+    matches!(w, EstimatorWarning::LateScan { .. })
+}
+
 /// What one drive of the estimator produced.
 struct Outcome {
     reports: Vec<ScanReport>,
-    warnings: Vec<String>,
+    warnings: Vec<EstimatorWarning>,
     /// Final position error, m.
     final_error: f64,
     /// Largest position error over the run, m, and when (s since the start).
@@ -301,7 +306,7 @@ fn half_a_second_without_imu_samples() {
         .collect();
     let out = drive(&sim, &records);
     out.print("IMU gap");
-    assert!(out.warnings.iter().any(|w| w.contains("IMU gap")), "{:?}", out.warnings);
+    assert!(out.warnings.iter().any(|w| matches!(w, EstimatorWarning::ImuGap { .. })), "{:?}", out.warnings);
     // The scans inside the gap are still processed (at interpolated IMU samples).
     let in_gap = out.reports.iter().filter(|r| gap.contains(&since_start(&sim, r.t))).count();
     assert!(in_gap >= 6, "{in_gap} scans in the gap");
@@ -359,7 +364,7 @@ fn late_and_out_of_order_scans() {
     }
     let out = drive(&sim, &records);
     out.print("late scans");
-    let warned = out.reports.iter().filter(|r| r.warnings.iter().any(|w| w.contains("late scan"))).count();
+    let warned = out.reports.iter().filter(|r| r.warnings.iter().any(is_late_scan)).count();
     assert!(warned >= late * 9 / 10, "{warned} late-scan warnings for {late} late scans");
     out.assert_tracking(0.04);
 }
@@ -390,7 +395,8 @@ fn non_finite_points_are_filtered() {
     let out = drive(&sim, &records);
     out.print("non-finite points");
     assert!(out.reports.iter().all(|r| r.preprocess.non_finite == bad.len()));
-    assert!(out.reports.iter().all(|r| r.warnings.iter().any(|w| w.contains("non-finite"))));
+    let dropped = EstimatorWarning::NonFinitePointsDropped { count: bad.len() };
+    assert!(out.reports.iter().all(|r| r.warnings.contains(&dropped)));
     let reference = drive(&sim, &sensor_records(&sim));
     assert!(
         (out.final_error - reference.final_error).abs() < 1e-9,
@@ -416,7 +422,7 @@ fn radar_scan_before_the_first_imu_sample() {
     out.print("scans before the first IMU sample");
     let early: Vec<&ScanReport> = out.reports.iter().filter(|r| r.t < sim.start).collect();
     assert_eq!(early.len(), 2);
-    assert!(early.iter().all(|r| r.warnings.iter().any(|w| w.contains("late scan"))));
+    assert!(early.iter().all(|r| r.warnings.iter().any(is_late_scan)));
     out.assert_tracking(0.03);
 }
 
@@ -434,17 +440,23 @@ fn direct_api_edge_cases() {
     est.push_scan(RadarScan { t: first.t, points: Vec::new() });
     let reports = est.push_imu(sim.imu[1]).unwrap();
     assert_eq!(reports.len(), 2);
-    assert!(reports[0].warnings.iter().any(|w| w.contains("late scan")), "{:?}", reports[0]);
+    assert!(reports[0].warnings.iter().any(is_late_scan), "{:?}", reports[0]);
     assert!(reports[1].note("doppler").is_some());
     // An IMU sample that is not newer than the state is skipped with a warning.
     assert!(est.push_imu(sim.imu[0]).unwrap().is_empty());
-    assert_eq!(est.take_warnings().len(), 1);
+    let warnings = est.take_warnings();
+    assert_eq!(warnings, [EstimatorWarning::ImuNotAfter { t: sim.imu[0].t, last: sim.imu[1].t }]);
+    assert_eq!(
+        warnings[0].to_string(),
+        format!("IMU sample at {} is not after {}: skipped", sim.imu[0].t, sim.imu[1].t)
+    );
     // A non-finite IMU sample (a driver fault) is skipped with a warning, not an error,
     // and the next good sample propagates over the hole.
     let nan = ImuSample { accel: Vector3::new(0.0, f64::NAN, 9.8), ..sim.imu[2] };
     assert!(est.push_imu(nan).expect("a NaN sample degrades, it does not fail").is_empty());
     let warnings = est.take_warnings();
-    assert!(warnings.len() == 1 && warnings[0].contains("non-finite"), "{warnings:?}");
+    assert_eq!(warnings, [EstimatorWarning::ImuNonFinite { t: sim.imu[2].t }]);
+    assert_eq!(warnings[0].to_string(), format!("IMU sample at {} is non-finite: skipped", sim.imu[2].t));
     assert_eq!(est.time(), sim.imu[1].t);
     est.push_imu(sim.imu[3]).unwrap();
     assert_eq!(est.time(), sim.imu[3].t);

@@ -3,7 +3,7 @@
 //! arbitrary time, and the processing budget.
 
 use nalgebra::Vector3;
-use rio::{OnlineEstimator, RioConfig, ScanReport};
+use rio::{EstimatorWarning, OnlineEstimator, RioConfig, ScanReport};
 use rio_sim::{simulate, Scenario, SimConfig, Simulation};
 use sensors::imu::{init_from_state, ImuState, InitSigmas};
 use sensors::{ImuSample, RadarScan, Record, Time};
@@ -123,7 +123,7 @@ fn late_scans_give_the_in_order_estimate() {
     let a = drive(&sim, &in_order, delayed(0.1));
     let b = drive(&sim, &late, delayed(0.1));
     assert_eq!(a.reports.len(), b.reports.len());
-    assert!(b.reports.iter().all(|r| r.warnings.iter().all(|w| !w.contains("late scan"))));
+    assert!(b.reports.iter().all(|r| r.warnings.iter().all(|w| !matches!(w, EstimatorWarning::LateScan { .. }))));
     assert_eq!(a.outputs.len(), b.outputs.len());
     for ((t, x), (_, y)) in a.outputs.iter().zip(&b.outputs) {
         let (dp, dq) = max_state_difference(x, y);

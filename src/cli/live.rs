@@ -7,6 +7,7 @@ use super::output::{create_dir, write_outputs};
 use super::reports::{write_reports, ReportInputs};
 use clap::Args;
 use rio::RioConfig;
+use rio_batch::run::RunOutput;
 use rio_live::{radar, run_session, AutopilotLink, HostClock, RadarInput, SessionConfig, SessionOutcome, Status};
 use rio_mavlink::{Bridge, BridgeConfig, Endpoint, UdpSink};
 use sensors::io::read_calibration;
@@ -175,7 +176,7 @@ fn write_live_output(args: &LiveArgs, outcome: &SessionOutcome, bridge: Option<&
     };
     write_outputs(&args.out, run, None)?;
     let warnings = args.out.join(WARNINGS_FILE);
-    let mut listed = run.warnings.join("\n");
+    let mut listed = warning_lines(outcome, run).join("\n");
     listed.push('\n');
     std::fs::write(&warnings, listed)
         .map_err(|e| CliError::input(format!("{}: cannot write: {e}", warnings.display())))?;
@@ -183,6 +184,12 @@ fn write_live_output(args: &LiveArgs, outcome: &SessionOutcome, bridge: Option<&
     write_reports(&args.out, &ReportInputs { summary: &text, metrics: None, plots: Some(plots) })?;
     super::print_stdout(&format!("{text}output: {}\n", args.out.display()));
     Ok(())
+}
+
+/// Every warning of the session in words: the inputs', as they came, then the estimator's.
+fn warning_lines(outcome: &SessionOutcome, run: &RunOutput) -> Vec<String> {
+    let inputs = outcome.input_warnings.iter().map(ToString::to_string);
+    inputs.chain(run.warnings.iter().map(ToString::to_string)).collect()
 }
 
 fn live_summary(args: &LiveArgs, outcome: &SessionOutcome, bridge: Option<&Bridge<UdpSink>>) -> String {
@@ -201,11 +208,12 @@ fn live_summary(args: &LiveArgs, outcome: &SessionOutcome, bridge: Option<&Bridg
             "  final extrinsics: t = [{:.3}, {:.3}, {:.3}] m, q (xyzw) = [{:.4}, {:.4}, {:.4}, {:.4}]\n",
             t.x, t.y, t.z, e.rotation.i, e.rotation.j, e.rotation.k, e.rotation.w
         ));
-        for w in run.warnings.iter().take(5) {
+        let warnings = warning_lines(outcome, run);
+        for w in warnings.iter().take(5) {
             s.push_str(&format!("  warning: {w}\n"));
         }
-        if run.warnings.len() > 5 {
-            s.push_str(&format!("  ... and {} more warnings ({WARNINGS_FILE})\n", run.warnings.len() - 5));
+        if warnings.len() > 5 {
+            s.push_str(&format!("  ... and {} more warnings ({WARNINGS_FILE})\n", warnings.len() - 5));
         }
     }
     if let Some(b) = bridge {

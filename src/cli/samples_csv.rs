@@ -43,7 +43,7 @@ fn write_stage(path: &Path, samples: &[&SampleReport]) -> CliResult<()> {
             format!("{:.4}", st.seconds * 1e3),
         ];
         cells.extend(keys.iter().map(|k| st.value(k).map_or(String::new(), |v| format!("{v:.5}"))));
-        let note = st.note.as_deref().or(st.warnings.first().map(String::as_str));
+        let note = st.note.clone().or_else(|| st.warnings.first().map(ToString::to_string));
         cells.push(note.map_or(String::new(), |n| format!("\"{}\"", n.replace('"', "\"\""))));
         writeln!(out, "{}", cells.join(",")).map_err(fail)?;
     }

@@ -20,6 +20,7 @@ mod scan;
 mod scan_data;
 pub mod stage;
 pub mod timing;
+mod warning;
 
 pub use report::{ScanReport, UpdateCounts};
 pub use scan_data::ScanData;
@@ -27,6 +28,7 @@ pub use stage::{
     EstimatorBlocks, SampleReport, ScanStage, SensorHandle, SensorStage, StageBase, StageContext, StageReport,
 };
 pub use timing::{DurationHistogram, EstimatorTiming, Quantiles};
+pub use warning::EstimatorWarning;
 
 use crate::config::RioConfig;
 use crate::models::{Calibration, RadarExtrinsics};
@@ -60,7 +62,7 @@ pub struct RioEstimator {
     recent_imu: Vec<ImuSample>,
     pending: Pending,
     scan_index: u64,
-    warnings: Vec<String>,
+    warnings: Vec<EstimatorWarning>,
     timing: EstimatorTiming,
 }
 
@@ -231,7 +233,7 @@ impl RioEstimator {
     }
 
     /// Warnings about the IMU stream (gaps, out-of-order or non-finite samples), drained.
-    pub fn take_warnings(&mut self) -> Vec<String> {
+    pub fn take_warnings(&mut self) -> Vec<EstimatorWarning> {
         std::mem::take(&mut self.warnings)
     }
 

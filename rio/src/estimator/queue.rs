@@ -2,7 +2,7 @@
 //! propagates to each and hands it to its stages.
 
 use super::stage::{SampleReport, SensorHandle, SensorStage, StageReport};
-use super::{interpolate, RioEstimator, ScanReport, IMU_GAP_WARNING_S};
+use super::{interpolate, EstimatorWarning, RioEstimator, ScanReport, IMU_GAP_WARNING_S};
 use eskf::{Result, Time};
 use sensors::imu::ImuInterval;
 use sensors::{ImuSample, RadarScan};
@@ -59,12 +59,12 @@ impl RioEstimator {
     /// time, or with a non-finite reading, is skipped with a warning.
     pub fn push_imu(&mut self, sample: ImuSample) -> Result<Vec<ScanReport>> {
         if sample.t <= self.last_imu.t {
-            self.warnings.push(format!("IMU sample at {} is not after {}: skipped", sample.t, self.last_imu.t));
+            self.warnings.push(EstimatorWarning::ImuNotAfter { t: sample.t, last: self.last_imu.t });
             return Ok(Vec::new());
         }
         if !(sample.accel.iter().chain(sample.gyro.iter()).all(|c| c.is_finite())) {
             // A driver fault: skip it; the next good sample propagates over the hole.
-            self.warnings.push(format!("IMU sample at {} is non-finite: skipped", sample.t));
+            self.warnings.push(EstimatorWarning::ImuNonFinite { t: sample.t });
             return Ok(Vec::new());
         }
         let mut reports = Vec::new();
@@ -84,11 +84,11 @@ impl RioEstimator {
                 Due::Scan(scan) => {
                     let mut report = self.process_scan(&RadarScan { t: at, ..scan })?;
                     self.timing.radar_scan.record(Duration::from_secs_f64(report.processing_s));
-                    report.warnings.extend(late.then(|| format!("late scan at {at} processed at {now}")));
+                    report.warnings.extend(late.then_some(EstimatorWarning::LateScan { at, now }));
                     reports.push(report);
                 }
                 Due::Sample(queued) => {
-                    self.process_sample(&queued, late.then(|| format!("late sample at {at} processed at {now}")))?
+                    self.process_sample(&queued, late.then_some(EstimatorWarning::LateSample { at, now }))?
                 }
             }
         }
@@ -109,7 +109,7 @@ impl RioEstimator {
         }
     }
 
-    fn process_sample(&mut self, queued: &QueuedSample, warning: Option<String>) -> Result<()> {
+    fn process_sample(&mut self, queued: &QueuedSample, warning: Option<EstimatorWarning>) -> Result<()> {
         let parts = self.stage_parts();
         let (stage, mut ctx) = (&mut parts.sensor_stages[queued.stage], parts.ctx);
         let mut report = StageReport::new(stage.name());
@@ -127,7 +127,7 @@ impl RioEstimator {
             return Ok(());
         }
         if dt > IMU_GAP_WARNING_S {
-            self.warnings.push(format!("IMU gap of {dt:.3} s before {}", sample.t));
+            self.warnings.push(EstimatorWarning::ImuGap { dt, before: sample.t });
         }
         self.filter.propagate(&self.process, &ImuInterval { from: self.last_imu, to: sample })?;
         self.last_imu = sample;

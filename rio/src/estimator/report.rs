@@ -1,6 +1,7 @@
 //! What the estimator did with one radar scan, for logs, plots and counters.
 
 use super::stage::StageReport;
+use super::warning::EstimatorWarning;
 use crate::preprocess::PointFilterCounts;
 use eskf::Time;
 use serde::Serialize;
@@ -33,8 +34,8 @@ pub struct ScanReport {
     pub bookkeeping_s: f64,
     /// Wall time spent on the scan, s.
     pub processing_s: f64,
-    /// Things the estimator and its stages had to skip or repair, in words.
-    pub warnings: Vec<String>,
+    /// Things the estimator and its stages had to skip or repair (`Display` puts them in words).
+    pub warnings: Vec<EstimatorWarning>,
 }
 
 impl ScanReport {

@@ -3,7 +3,7 @@
 
 use super::scan_data::ScanData;
 use super::stage::StageReport;
-use super::{RioEstimator, ScanReport};
+use super::{EstimatorWarning, RioEstimator, ScanReport};
 use crate::preprocess::filter_points;
 use eskf::Result;
 use sensors::RadarScan;
@@ -21,7 +21,7 @@ impl RioEstimator {
         let filtered = filter_points(&scan.points, &self.config.preprocess);
         report.preprocess = filtered.counts;
         if filtered.counts.non_finite > 0 {
-            report.warnings.push(format!("{} non-finite points dropped", filtered.counts.non_finite));
+            report.warnings.push(EstimatorWarning::NonFinitePointsDropped { count: filtered.counts.non_finite });
         }
         let clone_seq = self.clone_scan_pose(scan)?;
         let mut data = ScanData { t: scan.t, points: filtered.points, clone_seq, ..ScanData::default() };
@@ -104,7 +104,7 @@ impl RioEstimator {
         }
         let diag = self.filter.covariance().diagonal();
         if let Some(i) = diag.iter().position(|v| !v.is_finite() || *v < 0.0) {
-            report.warnings.push(format!("covariance diagonal entry {i} is {}", diag[i]));
+            report.warnings.push(EstimatorWarning::CovarianceDiagonal { index: i, value: diag[i] });
             return Err(eskf::FilterError::CovarianceBroken(format!("diagonal entry {i} is {}", diag[i])));
         }
         Ok(())

@@ -8,6 +8,7 @@
 //! processing budget, the timing and the report.
 
 use super::scan_data::ScanData;
+use super::warning::EstimatorWarning;
 use super::UpdateCounts;
 use crate::models::{PoseBlocks, RadarExtrinsics, RadarGeometry};
 use eskf::{BlockId, CloneFifo, Filter, FilterError, Result, Time};
@@ -81,8 +82,9 @@ pub struct StageReport {
     pub values: Vec<(&'static str, f64)>,
     /// Why the stage did nothing, when it did nothing for a reason worth a column.
     pub note: Option<String>,
-    /// Things it had to skip or repair, in words.
-    pub warnings: Vec<String>,
+    /// Things it had to skip or repair (`Display` puts them in words); a plug-in stage's
+    /// own are [`EstimatorWarning::Stage`] ([`warn`](Self::warn)).
+    pub warnings: Vec<EstimatorWarning>,
 }
 
 impl StageReport {
@@ -100,6 +102,12 @@ impl StageReport {
 
     pub fn value(&self, key: &str) -> Option<f64> {
         self.values.iter().find(|(k, _)| *k == key).map(|(_, v)| *v)
+    }
+
+    /// Adds a warning of the stage's own, in words: an [`EstimatorWarning::Stage`] under
+    /// the stage's name (how a plug-in stage reports what it had to skip or repair).
+    pub fn warn(&mut self, message: impl Into<String>) {
+        self.warnings.push(EstimatorWarning::Stage { stage: self.name, message: message.into() });
     }
 }
 

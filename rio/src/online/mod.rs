@@ -23,7 +23,7 @@ pub use estimate::Estimate;
 pub use output::Output;
 
 use crate::config::RioConfig;
-use crate::estimator::{RioEstimator, ScanReport, SensorHandle, SensorStage};
+use crate::estimator::{EstimatorWarning, RioEstimator, ScanReport, SensorHandle, SensorStage};
 use eskf::{FilterError, Result, Time};
 use sensors::imu::{propagate, ImuInit, ImuMatrix, ImuState};
 use sensors::{Extrinsics, ImuSample, RadarScan};
@@ -198,7 +198,7 @@ impl OnlineEstimator {
     }
 
     /// Warnings about the input streams, drained.
-    pub fn take_warnings(&mut self) -> Vec<String> {
+    pub fn take_warnings(&mut self) -> Vec<EstimatorWarning> {
         self.core.take_warnings()
     }
 

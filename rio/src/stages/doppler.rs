@@ -8,7 +8,7 @@ use crate::doppler::noise_level::{DopplerNoiseLevel, ScanResiduals, MAX_PREDICTI
 use crate::doppler::ransac::{estimate_ego_velocity, RansacConfig};
 use crate::doppler::static_points::{clipped_variance, select_static};
 use crate::doppler::unwrap::{unwrap_points, DopplerUnwrapConfig};
-use crate::estimator::{ScanData, ScanStage, StageContext, StageReport, UpdateCounts};
+use crate::estimator::{EstimatorWarning, ScanData, ScanStage, StageContext, StageReport, UpdateCounts};
 use crate::matching::merge::merge_close_detections;
 use crate::models::doppler::radar_velocity;
 use crate::models::{direction_covariance, DopplerVelocity, EgoVelocity, EgoVelocityNoise, TimeShift};
@@ -113,9 +113,7 @@ impl ScanStage for DopplerStage {
         if scale > MAX_SCATTER_RATIO {
             // No static scene: a chance consensus of clutter. Neither updated nor learnt from.
             report.updates.rejected = inliers.len();
-            report.warnings.push(format!(
-                "Doppler residuals {scale:.1} times the working noise level: not a static scene, no Doppler update"
-            ));
+            report.warnings.push(EstimatorWarning::NotStaticScene { scale });
         } else if self.config.update {
             self.update(ctx, &inliers, candidates, &noise, report)?;
         }
@@ -150,7 +148,7 @@ impl DopplerStage {
                 u.points
             }
             Err(e) => {
-                report.warnings.push(format!("Doppler unwrapping skipped: {e}"));
+                report.warnings.push(EstimatorWarning::DopplerUnwrapSkipped { error: e });
                 points.to_vec()
             }
         })
@@ -235,7 +233,7 @@ impl DopplerStage {
         {
             Ok(m) => m,
             Err(e) => {
-                report.warnings.push(format!("no Doppler update: {e}"));
+                report.warnings.push(EstimatorWarning::NoDopplerUpdate { error: e });
                 return Ok(());
             }
         };
@@ -277,12 +275,11 @@ impl DopplerStage {
         let widen = nalgebra::DMatrix::<f64>::identity(3, 3) * (2.0 * size).powi(2);
         ctx.filter.add_noise(ctx.blocks.imu.velocity, &widen)?;
         let whole = counts(&ctx.filter.update(model)?);
-        report.warnings.push(format!(
-            "{} Doppler updates in a row failed the gate: velocity covariance widened by ({:.2} m/s)² and the scan {}",
-            self.rejected_in_a_row,
-            2.0 * size,
-            if whole.accepted > 0 { "taken" } else { "still rejected" }
-        ));
+        report.warnings.push(EstimatorWarning::VelocityReset {
+            rejected_in_a_row: self.rejected_in_a_row,
+            widened_m_s: 2.0 * size,
+            taken: whole.accepted > 0,
+        });
         self.rejected_in_a_row = 0;
         Ok(whole)
     }

@@ -23,7 +23,7 @@ mod window;
 pub use model::BaroHeight;
 pub use window::{HeightWindows, WindowMean};
 
-use crate::estimator::{EstimatorBlocks, SensorStage, StageContext, StageReport};
+use crate::estimator::{EstimatorBlocks, EstimatorWarning, SensorStage, StageContext, StageReport};
 use eskf::{BlockId, BlockKind, Filter, Result, Time};
 use nalgebra::{DMatrix, RowVector3};
 use sensors::baro::{height_m, SEA_LEVEL_PA};
@@ -162,9 +162,7 @@ impl BarometerStage {
             report.updates.rejected += 1;
             let since = *self.rejected_since.get_or_insert(t);
             if t.seconds_since(since) >= c.reset_after_s {
-                report
-                    .warnings
-                    .push(format!("barometer rejected for {:.1} s: offset re-anchored", t.seconds_since(since)));
+                report.warnings.push(EstimatorWarning::BarometerReanchored { rejected_s: t.seconds_since(since) });
                 self.anchor(ctx.filter, ctx.blocks, model.height, model.sigma)?;
             }
             return Ok(());
@@ -189,7 +187,7 @@ impl SensorStage for BarometerStage {
     fn process(&mut self, ctx: &mut StageContext, sample: &BaroSample, report: &mut StageReport) -> Result<()> {
         let height = height_m(sample.pressure_pa, SEA_LEVEL_PA);
         if !height.is_finite() || sample.pressure_pa <= 0.0 {
-            report.warnings.push(format!("barometer pressure {} Pa at {} s: skipped", sample.pressure_pa, sample.t));
+            report.warnings.push(EstimatorWarning::BarometerSkipped { pressure_pa: sample.pressure_pa, t: sample.t });
             return Ok(());
         }
         if let Some(offset) = self.offset {
