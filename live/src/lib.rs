@@ -10,8 +10,8 @@ pub mod radar;
 pub mod session;
 pub mod status;
 
-pub use autopilot::AutopilotLink;
-pub use event::{HostClock, LiveEvent};
+pub use autopilot::{AutopilotError, AutopilotLink, AutopilotLinkError};
+pub use event::{HostClock, InputWarning, LiveEvent};
 pub use radar::RadarInput;
 pub use session::{run_session, SessionConfig, SessionOutcome};
 pub use status::{Phase, Status};
