@@ -52,6 +52,7 @@ pub use unobservable::UnobservableDirections;
 /// SO(3) as used for orientation blocks: a Hamilton unit quaternion.
 pub type So3 = nalgebra::UnitQuaternion<f64>;
 
-/// The framework guide (docs/framework.md), compiled here so its examples are doc-tests.
-#[doc = include_str!("../../docs/framework.md")]
+/// The framework guide (docs/framework.md, linked into the package as guide.md so the
+/// published crate carries it), compiled here so its examples are doc-tests.
+#[doc = include_str!("../guide.md")]
 pub mod guide {}
