@@ -3,9 +3,10 @@
 //!
 //! It sees only a [`ControlState`], which the closed loop fills from the estimator's output.
 
-use super::error::{FlyConfigError, Section};
+use super::error::FlyConfigError;
 use super::quadrotor::{MotorCommand, QuadrotorParams};
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use rio_sim::error::Section;
 use sensors::imu::GRAVITY;
 use serde::{Deserialize, Serialize};
 
@@ -78,7 +79,8 @@ impl Gains {
         s.check(self.integral_limit_m_s2 >= 0.0, "integral_limit_m_s2", "non-negative", self.integral_limit_m_s2)?;
         s.check(self.integral_zone_m >= 0.0, "integral_zone_m", "non-negative", self.integral_zone_m)?;
         let tilt = self.max_tilt_deg;
-        s.check(tilt > 0.0 && tilt < 80.0, "max_tilt_deg", "in (0, 80)", tilt)
+        s.check(tilt > 0.0 && tilt < 80.0, "max_tilt_deg", "in (0, 80)", tilt)?;
+        Ok(())
     }
 }
 

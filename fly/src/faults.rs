@@ -2,7 +2,8 @@
 //! driver hiccup), IMU sample intervals that jitter, and scans that reach the estimator
 //! late (processing and transport delay), now and then very late.
 
-use super::error::{FlyConfigError, Section};
+use super::error::FlyConfigError;
+use rio_sim::error::Section;
 use rio_sim::rng::SimRng;
 use serde::{Deserialize, Serialize};
 
@@ -71,7 +72,8 @@ impl FaultConfig {
         let p = self.delay_spike_probability;
         s.check((0.0..=1.0).contains(&p), "delay_spike_probability", "in [0, 1]", p)?;
         let d = self.spike_delay_s;
-        s.check(d.is_finite() && (0.0..=10.0).contains(&d), "spike_delay_s", "in [0, 10]", d)
+        s.check(d.is_finite() && (0.0..=10.0).contains(&d), "spike_delay_s", "in [0, 10]", d)?;
+        Ok(())
     }
 }
 

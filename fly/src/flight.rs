@@ -7,7 +7,7 @@
 //! its own instant.
 
 use super::controller::{ControlState, Controller, Gains, Setpoint};
-use super::error::{FlyConfigError, FlyError, Section};
+use super::error::{FlyConfigError, FlyError};
 use super::faults::{FaultConfig, FaultInjector, ScanFate};
 use super::mission::{LandingConfig, Mission, Phase};
 use super::observer::{Observer, StateEstimate};
@@ -16,6 +16,7 @@ use eskf::Time;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rio::RioConfig;
 use rio_batch::EstimatorNoise;
+use rio_sim::error::Section;
 use rio_sim::rng::{item_seed, stream_seed, SimRng, Stream};
 use rio_sim::{RadarModel, SimConfig, World};
 use sensors::trajectory::NoisyImu;

@@ -5,7 +5,8 @@
 //! ([`FlatTrajectory`]), so every step between waypoints is flyable.
 
 use super::controller::Setpoint;
-use super::error::{FlyConfigError, Section};
+use super::error::FlyConfigError;
+use rio_sim::error::Section;
 use rio_sim::scenario::{MAX_HORIZONTAL_STEP_M, MAX_VERTICAL_STEP_M};
 use rio_sim::{FlatTrajectory, MissionConfig, Waypoint};
 use sensors::trajectory::Trajectory;
@@ -56,7 +57,8 @@ impl LandingConfig {
             s.check(t.is_finite() && t >= 0.0, name, "non-negative", t)?;
         }
         let longer = format!("longer than detect_s ({} s)", self.detect_s);
-        s.check(self.timeout_s > self.detect_s, "timeout_s", longer, self.timeout_s)
+        s.check(self.timeout_s > self.detect_s, "timeout_s", longer, self.timeout_s)?;
+        Ok(())
     }
 }
 

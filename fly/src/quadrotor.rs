@@ -4,8 +4,9 @@
 //! The body frame is the IMU frame (x forward, y left, z up; docs/conventions.md) and the
 //! centre of mass is at the IMU origin, so the simulated IMU reads the body's own motion.
 
-use super::error::{FlyConfigError, Section};
+use super::error::FlyConfigError;
 use nalgebra::{Matrix4, UnitQuaternion, Vector3, Vector4};
+use rio_sim::error::Section;
 use sensors::imu::GRAVITY;
 use sensors::trajectory::Kinematics;
 use serde::{Deserialize, Serialize};
@@ -83,7 +84,8 @@ impl QuadrotorParams {
         s.check_rule(
             4.0 * self.rotor_thrust_max_n >= 1.5 * self.mass_kg * 9.81,
             "thrust-to-weight below 1.5 cannot fly the mission (4 rotor_thrust_max_n against mass_kg)",
-        )
+        )?;
+        Ok(())
     }
 
     pub fn inertia(&self) -> Vector3<f64> {

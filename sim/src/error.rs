@@ -77,11 +77,11 @@ fn prefix(section: &str) -> String {
 
 /// The checks of one settings table, each giving its [`SimConfigError`].
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct Section(pub &'static str);
+pub struct Section(pub &'static str);
 
 impl Section {
     /// `setting` (at `value`) must be `expected`; `ok` says whether it is.
-    pub(crate) fn check(
+    pub fn check(
         self,
         ok: bool,
         setting: &'static str,
@@ -95,7 +95,7 @@ impl Section {
     }
 
     /// The `[low, high]` setting must be `expected`; `ok` says whether it is.
-    pub(crate) fn check_interval(
+    pub fn check_interval(
         self,
         ok: bool,
         setting: &'static str,
@@ -111,7 +111,7 @@ impl Section {
     }
 
     /// The settings must keep `rule`; `ok` says whether they do.
-    pub(crate) fn check_rule(self, ok: bool, rule: &'static str) -> Result<(), SimConfigError> {
+    pub fn check_rule(self, ok: bool, rule: &'static str) -> Result<(), SimConfigError> {
         match ok {
             true => Ok(()),
             false => Err(SimConfigError::Inconsistent { section: self.0, rule }),

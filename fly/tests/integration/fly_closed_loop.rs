@@ -37,7 +37,16 @@ fn bad_settings_are_errors() {
     assert!(fly(&bad, &mut |_| {}).is_err());
     let bad = FlyConfig { init_after_s: 2.9, ..FlyConfig::default() };
     let err = fly(&bad, &mut |_| {}).err().expect("an error");
-    assert!(matches!(&err, FlyError::Config(FlyConfigError::OutOfRange { setting: "init_after_s", .. })), "{err}");
+    assert!(
+        matches!(
+            &err,
+            FlyError::Config(FlyConfigError::Mission(rio_sim::SimConfigError::OutOfRange {
+                setting: "init_after_s",
+                ..
+            }))
+        ),
+        "{err}"
+    );
     assert!(err.to_string().contains("init_after_s"), "{err}");
 }
 
