@@ -357,14 +357,16 @@ impl Filter {
         }
         let symmetric = (0..n)
             .all(|i| (0..n).all(|j| (noise[(i, j)] - noise[(j, i)]).abs() <= 1e-12 * (1.0 + noise[(i, j)].abs())));
-        let psd = noise.clone().symmetric_eigen().eigenvalues.iter().all(|&l| l >= -1e-12);
+        // (A 1 x 1 noise, a scalar random walk, is checked without the eigensolver's allocation.)
+        let psd = match n {
+            1 => noise[(0, 0)] >= 0.0,
+            _ => noise.clone().symmetric_eigen().eigenvalues.iter().all(|&l| l >= -1e-12),
+        };
         if !(noise.iter().all(|x| x.is_finite()) && symmetric && psd) {
             return Err(FilterError::model("add_noise", "noise must be finite, symmetric and positive semi-definite"));
         }
-        let index: Vec<usize> = range.collect();
-        let phi = faer::Mat::<f64>::identity(n, n);
-        let q = faer::Mat::<f64>::from_fn(n, n, |i, j| noise[(i, j)]);
-        self.cov.propagate(&index, phi.as_ref(), q.as_ref())
+        let q = faer::MatRef::from_column_major_slice(noise.as_slice(), n, n);
+        self.cov.add_noise(range, q)
     }
 
     /// Keeps a block's value but takes it out of the error state (marginalising it):
@@ -446,7 +448,7 @@ impl Filter {
                 format!("{} x {}", tr.phi.nrows(), tr.phi.ncols()),
             ));
         }
-        if !self.state.is_valid() {
+        if !self.state.are_valid(model.blocks())? {
             self.state.restore_values(trial);
             return Err(FilterError::NonFinite(format!("state after process model '{}'", model.name())));
         }
@@ -460,22 +462,18 @@ impl Filter {
         pairs.sort_unstable();
         index.clear();
         index.extend(pairs.iter().map(|p| p.0));
-        let m = pairs.len();
-        if phi.nrows() != m || phi.ncols() != m {
-            *phi = Mat::zeros(m, m);
-            *q = Mat::zeros(m, m);
+        // When the model's blocks are all estimated and in error-state order, Φ and Q are
+        // used as they are; otherwise the estimated rows and columns are gathered.
+        let in_order = pairs.len() == k && pairs.iter().enumerate().all(|(i, p)| p.1 == i);
+        if !in_order {
+            gather(pairs, &tr, phi, q);
         }
-        for j in 0..m {
-            for i in 0..m {
-                phi[(i, j)] = tr.phi[(pairs[i].1, pairs[j].1)];
-                q[(i, j)] = tr.q[(pairs[i].1, pairs[j].1)];
-            }
+        let (phi, q) = if in_order { (column_major(&tr.phi), column_major(&tr.q)) } else { (phi.as_ref(), q.as_ref()) };
+        let propagated = self.cov.propagate(index, phi, q);
+        if let (Ok(()), Some(u)) = (&propagated, &mut self.unobservable) {
+            u.propagate(index, phi);
         }
         self.transition = Some(tr);
-        let propagated = self.cov.propagate(index, phi.as_ref(), q.as_ref());
-        if let (Ok(()), Some(u)) = (&propagated, &mut self.unobservable) {
-            u.propagate(index, phi.as_ref());
-        }
         if let Err(e) = propagated {
             self.state.restore_values(trial);
             return Err(e);
@@ -682,6 +680,26 @@ impl Filter {
     fn append_zero_unobservable_rows(&mut self, d: usize) {
         if let Some(u) = &mut self.unobservable {
             u.append_zeros(d);
+        }
+    }
+}
+
+/// A faer view of a nalgebra matrix (both column-major), without a copy.
+fn column_major(m: &DMatrix<f64>) -> faer::MatRef<'_, f64> {
+    faer::MatRef::from_column_major_slice(m.as_slice(), m.nrows(), m.ncols())
+}
+
+/// Φ and Q of the estimated dims, `pairs` = (error-state index, row in the model's Φ) sorted.
+fn gather(pairs: &[(usize, usize)], tr: &Transition, phi: &mut Mat<f64>, q: &mut Mat<f64>) {
+    let m = pairs.len();
+    if phi.nrows() != m || phi.ncols() != m {
+        *phi = Mat::zeros(m, m);
+        *q = Mat::zeros(m, m);
+    }
+    for j in 0..m {
+        for i in 0..m {
+            phi[(i, j)] = tr.phi[(pairs[i].1, pairs[j].1)];
+            q[(i, j)] = tr.q[(pairs[i].1, pairs[j].1)];
         }
     }
 }

@@ -33,11 +33,13 @@ use faer::Mat;
 pub struct Covariance {
     p: Mat<f64>,
     pending: Option<propagate::Pending>,
+    /// The buffers of the last flushed propagation, for the next one.
+    spare: Option<propagate::Pending>,
 }
 
 impl Default for Covariance {
     fn default() -> Self {
-        Covariance { p: Mat::zeros(0, 0), pending: None }
+        Covariance { p: Mat::zeros(0, 0), pending: None, spare: None }
     }
 }
 

@@ -4,8 +4,11 @@ use super::Covariance;
 use crate::error::{FilterError, Result};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par};
+use std::ops::Range;
 
 /// Cross terms not yet brought up to date: `P_ab` must still be multiplied by `phi`.
+/// Its buffers outlive a flush (Covariance::spare), so steady-state propagation and
+/// flushing do not allocate.
 #[derive(Clone, Debug)]
 pub(crate) struct Pending {
     /// Sorted error-state indices of the propagated set a.
@@ -17,6 +20,40 @@ pub(crate) struct Pending {
     /// Scratch for the gathered `P_aa` and for `Φ P_aa Φᵀ + Q`, reused across steps.
     paa: Mat<f64>,
     out: Mat<f64>,
+    /// Scratch of the flush: the indices outside a, the gathered `P_ab` and `Φ P_ab`.
+    outside: Vec<usize>,
+    pab: Mat<f64>,
+    product: Mat<f64>,
+}
+
+impl Pending {
+    fn new() -> Self {
+        let z = || Mat::zeros(0, 0);
+        Pending {
+            index: Vec::new(),
+            phi: z(),
+            tmp: z(),
+            paa: z(),
+            out: z(),
+            outside: Vec::new(),
+            pab: z(),
+            product: z(),
+        }
+    }
+
+    /// Starts deferring for the set `index`, reusing the buffers.
+    fn start(mut self, index: &[usize]) -> Self {
+        let k = index.len();
+        self.index.clear();
+        self.index.extend_from_slice(index);
+        for m in [&mut self.tmp, &mut self.paa, &mut self.out] {
+            m.resize_with(k, k, |_, _| 0.0);
+        }
+        self.phi.resize_with(k, k, |_, _| 0.0);
+        self.phi.fill(0.0);
+        self.phi.diagonal_mut().fill(1.0);
+        self
+    }
 }
 
 impl Covariance {
@@ -49,18 +86,12 @@ impl Covariance {
         }
         let n = self.dim();
         if self.pending.is_none() && k < n {
-            self.pending = Some(Pending {
-                index: index.to_vec(),
-                phi: Mat::identity(k, k),
-                tmp: Mat::zeros(k, k),
-                paa: Mat::zeros(k, k),
-                out: Mat::zeros(k, k),
-            });
+            self.pending = Some(self.spare.take().unwrap_or_else(Pending::new).start(index));
         }
 
         // P_aa ← Φ P_aa Φᵀ + Q on a gathered copy, in the pending set's buffers (no
         // allocation per step) or, when a is the whole state, in local ones.
-        let Covariance { p: pm, pending } = self;
+        let Covariance { p: pm, pending, .. } = self;
         let mut local = None;
         let (paa, tmp, out) = match pending {
             Some(s) => (&mut s.paa, &mut s.tmp, &mut s.out),
@@ -94,25 +125,60 @@ impl Covariance {
 
     /// Applies deferred propagation to the cross terms: `P_ab ← Φ_acc P_ab`.
     pub fn flush(&mut self) {
-        let Some(p) = self.pending.take() else { return };
+        let Some(mut p) = self.pending.take() else { return };
         let n = self.dim();
         let k = p.index.len();
-        let outside: Vec<usize> = {
-            let mut inside = vec![false; n];
-            for &i in &p.index {
-                inside[i] = true;
-            }
-            (0..n).filter(|&i| !inside[i]).collect()
-        };
-        let pab = Mat::from_fn(k, outside.len(), |i, j| self.p[(p.index[i], outside[j])]);
-        let mut out = Mat::<f64>::zeros(k, outside.len());
-        matmul(out.as_mut(), Accum::Replace, p.phi.as_ref(), pab.as_ref(), 1.0, Par::Seq);
-        for (j, &c) in outside.iter().enumerate() {
-            for (i, &r) in p.index.iter().enumerate() {
-                self.p[(r, c)] = out[(i, j)];
-                self.p[(c, r)] = out[(i, j)];
+        p.outside.clear();
+        let mut next = p.index.iter().copied().peekable();
+        for i in 0..n {
+            if next.next_if_eq(&i).is_none() {
+                p.outside.push(i);
             }
         }
+        let (index, outside) = (&p.index, &p.outside);
+        p.pab.resize_with(k, outside.len(), |_, _| 0.0);
+        for (j, &c) in outside.iter().enumerate() {
+            for (i, &r) in index.iter().enumerate() {
+                p.pab[(i, j)] = self.p[(r, c)];
+            }
+        }
+        p.product.resize_with(k, outside.len(), |_, _| 0.0);
+        matmul(p.product.as_mut(), Accum::Replace, p.phi.as_ref(), p.pab.as_ref(), 1.0, Par::Seq);
+        for (j, &c) in outside.iter().enumerate() {
+            for (i, &r) in index.iter().enumerate() {
+                self.p[(r, c)] = p.product[(i, j)];
+                self.p[(c, r)] = p.product[(i, j)];
+            }
+        }
+        self.spare = Some(p);
+    }
+
+    /// Adds process noise `q` (d x d, finite, symmetric) to the contiguous block `range`,
+    /// a block whose transition is the identity (a random walk). Unlike a propagation it
+    /// leaves deferred cross terms deferred when the block lies wholly inside or wholly
+    /// outside the propagated set: `Φ_acc` is unchanged by a noise that touches no
+    /// `P_ab` entry.
+    pub fn add_noise(&mut self, range: Range<usize>, q: MatRef<'_, f64>) -> Result<()> {
+        let d = range.len();
+        if q.nrows() != d || q.ncols() != d || range.end > self.dim() {
+            return Err(FilterError::dim(
+                "process noise",
+                format!("{d} x {d} within {}", self.dim()),
+                format!("{} x {}", q.nrows(), q.ncols()),
+            ));
+        }
+        if let Some(p) = &self.pending {
+            let inside = range.clone().filter(|i| p.index.binary_search(i).is_ok()).count();
+            if inside != 0 && inside != d {
+                self.flush();
+            }
+        }
+        for (j, c) in range.clone().enumerate() {
+            for (i, r) in range.clone().enumerate() {
+                self.p[(r, c)] += 0.5 * (q[(i, j)] + q[(j, i)]);
+            }
+        }
+        Ok(())
     }
 
     /// True while some cross terms wait for a flush.

@@ -262,6 +262,17 @@ impl State {
         self.slots.iter().filter_map(|s| s.entry.as_ref()).all(|e| e.value.is_valid())
     }
 
+    /// Whether the values of the blocks `ids` are valid (finite, on their manifold): what a
+    /// process step that moved only them has to check.
+    pub fn are_valid(&self, ids: &[AnyBlockId]) -> Result<bool> {
+        for &id in ids {
+            if !self.entry(id)?.value.is_valid() {
+                return Ok(false);
+            }
+        }
+        Ok(true)
+    }
+
     pub(crate) fn reset_jacobian(&self, id: AnyBlockId, delta: &[f64], out: &mut [f64]) -> Result<bool> {
         Ok(self.entry(id)?.value.reset_jacobian(delta, out))
     }

@@ -90,6 +90,34 @@ proptest! {
         prop_assert!(dense::max_abs_diff(&got, &reference) < TOL * reference.abs().max().max(1.0), "diff {}", dense::max_abs_diff(&got, &reference));
     }
 
+    /// Process noise added to a range between deferred propagation steps (wholly inside,
+    /// wholly outside or across the propagated set) equals the dense `P + Q` there.
+    #[test]
+    fn noise_between_deferred_steps(rf in random_filter(FilterSpec::default()), mask in 1u64..u64::MAX, steps in 1usize..5, at in 0.0..1.0f64, len in 1usize..7, seed in proptest::collection::vec(-0.3..0.3f64, 16..64)) {
+        let mut f = rf.filter;
+        let (_, index) = subset(&f, mask);
+        prop_assume!(!index.is_empty());
+        let n = f.state().dim();
+        let k = index.len();
+        let d = len.min(n);
+        let start = ((n - d) as f64 * at) as usize;
+        let mut reference = p_of(&mut f);
+        let mut cov = f.covariance().to_owned();
+        for s in 0..steps {
+            let phi = DMatrix::identity(k, k) + random_matrix(k, k, &seed) * (0.3 + s as f64 * 0.1);
+            let (big_phi, big_q) = dense::embed(n, &index, &phi, &DMatrix::zeros(k, k));
+            reference = dense::propagate(&reference, &big_phi, &big_q);
+            cov.propagate(&index, Mat::from_fn(k, k, |i, j| phi[(i, j)]).as_ref(), Mat::<f64>::zeros(k, k).as_ref()).unwrap();
+            let a = random_matrix(d, d, &seed[s..]);
+            let q = &a * a.transpose() * 0.01;
+            let mut block = reference.view_mut((start, start), (d, d));
+            block += &q;
+            cov.add_noise(start..start + d, Mat::from_fn(d, d, |i, j| q[(i, j)]).as_ref()).unwrap();
+        }
+        let got = dense::to_nalgebra(cov.matrix());
+        prop_assert!(dense::max_abs_diff(&got, &reference) < TOL * reference.abs().max().max(1.0), "diff {}", dense::max_abs_diff(&got, &reference));
+    }
+
     /// An update with a compact Jacobian equals the dense Joseph-form update, in both forms.
     #[test]
     fn update_with_compact_jacobian(rf in random_filter(FilterSpec::default()), mask in 1u64..u64::MAX, rows in 1usize..12, seed in proptest::collection::vec(-1.0..1.0f64, 16..64), joseph in any::<bool>()) {
