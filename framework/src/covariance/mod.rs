@@ -136,20 +136,20 @@ impl Covariance {
     }
 
     /// Removes the rows and columns `range` (marginalisation of a Gaussian is
-    /// deletion). Copies in place; no arithmetic.
+    /// deletion). Copies in place, column by column (memmoves); no arithmetic.
     pub(crate) fn remove(&mut self, range: std::ops::Range<usize>) {
         self.flush();
         let n = self.dim();
         let d = range.len();
-        let src = |k: usize| if k < range.start { k } else { k + d };
         for j in 0..n - d {
-            let sj = src(j);
-            for i in 0..n - d {
-                let si = src(i);
-                if si != i || sj != j {
-                    self.p[(i, j)] = self.p[(si, sj)];
-                }
+            let sj = if j < range.start { j } else { j + d };
+            if sj != j {
+                // Column sj (sj > j) moves to j: both live in one buffer, so the column is
+                // moved whole, then its rows close up as in the columns that stay.
+                let (left, right) = self.p.as_mut().split_at_col_mut(sj);
+                left.col_mut(j).copy_from(right.col(0));
             }
+            self.p.col_as_slice_mut(j).copy_within(range.end..n, range.start);
         }
         self.p.truncate(n - d, n - d);
     }
