@@ -52,10 +52,11 @@ pub(crate) struct UpdateOutcome {
     pub(crate) accepted_rows: usize,
 }
 
-fn cholesky_lower(s: MatRef<'_, f64>, what: &str) -> Result<Mat<f64>> {
+/// The Cholesky factor of `s`; `what` names it in the error (built only then).
+fn cholesky_lower(s: MatRef<'_, f64>, what: impl FnOnce() -> String) -> Result<Mat<f64>> {
     match s.llt(Side::Lower) {
         Ok(llt) => Ok(llt.L().to_owned()),
-        Err(_) => Err(FilterError::NotPositiveDefinite(what.to_string())),
+        Err(_) => Err(FilterError::NotPositiveDefinite(what())),
     }
 }
 
@@ -109,7 +110,7 @@ impl Covariance {
         let accepted: Vec<usize> = match gating {
             Gating::Off => (0..m).collect(),
             Gating::Whole { .. } => {
-                let l = cholesky_lower(s.as_ref(), "innovation covariance S")?;
+                let l = cholesky_lower(s.as_ref(), || "innovation covariance S".into())?;
                 let statistic = mahalanobis2(l.as_ref(), residual);
                 let threshold = gating.threshold(m);
                 let accepted = statistic <= threshold;
@@ -125,7 +126,7 @@ impl Covariance {
                 let mut first = 0;
                 for &len in groups {
                     let sg = s.as_ref().submatrix(first, first, len, len);
-                    let l = cholesky_lower(sg, &format!("innovation covariance of rows {first}..{}", first + len))?;
+                    let l = cholesky_lower(sg, || format!("innovation covariance of rows {first}..{}", first + len))?;
                     let statistic = mahalanobis2(l.as_ref(), &residual[first..first + len]);
                     let threshold = gating.threshold(len);
                     let accepted = statistic <= threshold;
@@ -146,7 +147,7 @@ impl Covariance {
         // Restrict to the accepted rows.
         let all = ma == m;
         let sa = if all { s } else { Mat::from_fn(ma, ma, |i, j| s[(accepted[i], accepted[j])]) };
-        let l = cholesky_lower(sa.as_ref(), "innovation covariance S")?;
+        let l = cholesky_lower(sa.as_ref(), || "innovation covariance S".into())?;
         // X = L⁻¹ (P Hᵀ)ᵀ  (ma x n), y = L⁻¹ r
         let mut x = Mat::from_fn(ma, n, |i, j| pht[(j, accepted[i])]);
         solve_lower_triangular_in_place(l.as_ref(), x.as_mut(), Par::Seq);
@@ -241,10 +242,13 @@ impl Covariance {
         }
     }
 
-    /// Copies the strict lower triangle onto the upper one.
+    /// Copies the strict lower triangle onto the upper one, in place.
     fn mirror_lower(&mut self) {
-        let lower_transposed = self.p.transpose().to_owned();
-        self.p.as_mut().copy_from_strict_triangular_upper(lower_transposed.as_ref());
+        for j in 0..self.dim() {
+            for i in j + 1..self.dim() {
+                self.p[(j, i)] = self.p[(i, j)];
+            }
+        }
     }
 }
 
