@@ -1,5 +1,6 @@
 //! Errors of the readers and writers: each names the file, where in it, and what is wrong.
 
+use crate::io::mcap::McapError;
 use crate::io::pointcloud2::PointCloudError;
 use crate::io::ros::wire::WireError;
 use crate::io::ros1_bag::BagRecordError;
@@ -69,6 +70,10 @@ pub enum ReadErrorKind {
     /// A ROS 1 bag record that does not parse.
     #[error("corrupt file: {0}")]
     BagRecord(#[from] BagRecordError),
+    /// An MCAP record or chunk that does not parse. (An MCAP file that is cut short is
+    /// [`ReadErrorKind::Truncated`], as for the other readers.)
+    #[error("corrupt file: {0}")]
+    Mcap(McapError),
     #[error(
         "{stream} record at t={time} is {late_s:.6} s older than an already emitted record \
          (reorder window {window_s} s)"
@@ -78,6 +83,16 @@ pub enum ReadErrorKind {
     Unsupported(String),
     #[error("{0}")]
     Invalid(String),
+}
+
+impl From<McapError> for ReadErrorKind {
+    fn from(e: McapError) -> Self {
+        if e.is_truncation() {
+            ReadErrorKind::Truncated(e.to_string())
+        } else {
+            ReadErrorKind::Mcap(e)
+        }
+    }
 }
 
 /// A read error with its file and location. `Display` reads `PATH: LOCATION: WHAT`.
@@ -117,7 +132,7 @@ pub enum WriteErrorKind {
     #[error("{0}")]
     Csv(#[from] csv::Error),
     #[error("{0}")]
-    Mcap(#[from] mcap::McapError),
+    Mcap(#[from] McapError),
     #[error("{0}")]
     Invalid(String),
 }

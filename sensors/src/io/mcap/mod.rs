@@ -1,8 +1,16 @@
-//! ROS 2 MCAP files: a streaming reader and a writer, with CDR framing.
+//! ROS 2 MCAP files (https://mcap.dev/spec): a streaming reader and a writer, with CDR
+//! framing. Our own implementation of the format, with pure-Rust zstd and lz4.
 
 pub mod cdr;
+mod chunk;
+mod encode;
+pub mod error;
+mod linear;
 pub mod reader;
+pub mod records;
+mod summary;
 pub mod writer;
 
+pub use error::McapError;
 pub use reader::McapReader;
 pub use writer::McapWriter;
