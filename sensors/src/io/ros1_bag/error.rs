@@ -85,9 +85,10 @@ pub enum BagRecordError {
         source: std::io::Error,
     },
     /// A chunk that decompresses to another size than its header says.
-    #[error("chunk decompresses to {actual} bytes, its header says {expected}")]
+    #[error("chunk decompresses to {} bytes, its header says {expected}", decompressed(*.actual, *.expected))]
     ChunkSize {
-        /// Bytes it decompressed to.
+        /// Bytes it decompressed to (one more than `expected` when there is more: the reader
+        /// stops there).
         actual: usize,
         /// Bytes its header gives.
         expected: u32,
@@ -95,4 +96,13 @@ pub enum BagRecordError {
     /// A record inside a chunk (the reader's byte offset is the chunk's).
     #[error("in chunk: {0}")]
     InChunk(Box<BagRecordError>),
+}
+
+/// "N", or "more than N" when the reader stopped past the expected size.
+fn decompressed(actual: usize, expected: u32) -> String {
+    if actual > expected as usize {
+        format!("more than {expected}")
+    } else {
+        actual.to_string()
+    }
 }

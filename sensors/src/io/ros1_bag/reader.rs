@@ -106,17 +106,23 @@ fn connection(f: &Fields, data: &[u8]) -> Result<(u32, String, String), BagRecor
     Ok((conn, topic, ty))
 }
 
+/// A chunk's records. lz4 is the LZ4 frame format (roslz4 writes standard frames), bz2 is
+/// bzip2; both decoders are pure Rust. Output stops one byte past `size`, so a corrupt chunk
+/// cannot make the reader allocate more than its header says.
 fn decompress(compression: &str, data: &[u8], size: u32) -> Result<Vec<u8>, BagRecordError> {
     let mut out = Vec::with_capacity(size as usize);
+    let limit = size as u64 + 1;
     match compression {
         "none" => out.extend_from_slice(data),
         "lz4" => {
-            lz4::Decoder::new(data)
-                .and_then(|mut d| d.read_to_end(&mut out))
+            lz4_flex::frame::FrameDecoder::new(data)
+                .take(limit)
+                .read_to_end(&mut out)
                 .map_err(|source| BagRecordError::Decompress { compression: "lz4", source })?;
         }
         "bz2" => {
             bzip2::read::BzDecoder::new(data)
+                .take(limit)
                 .read_to_end(&mut out)
                 .map_err(|source| BagRecordError::Decompress { compression: "bz2", source })?;
         }
