@@ -11,6 +11,7 @@ mod imu_noise_consistency;
 mod imu_process_model;
 mod imu_rest;
 mod imu_transition;
+mod mcap_format;
 mod ros2_bag;
 mod ros_containers;
 mod text_formats;
