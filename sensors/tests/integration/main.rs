@@ -12,6 +12,7 @@ mod imu_process_model;
 mod imu_rest;
 mod imu_transition;
 mod mcap_format;
+mod mcap_interop;
 mod ros2_bag;
 mod ros_containers;
 mod text_formats;
