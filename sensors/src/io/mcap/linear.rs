@@ -84,7 +84,7 @@ impl Linear {
         Ok(!matches!(self.current, Next::End))
     }
 
-    /// The record [`Linear::advance`] moved to.
+    /// The record [`Linear::advance`] moved to (call it only after `advance` returned true).
     pub fn record(&self) -> Result<Record<'_>, ReadError> {
         match &self.current {
             Next::End => Err(self.fail(McapError::NoFooter)),

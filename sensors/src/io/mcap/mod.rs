@@ -7,7 +7,7 @@ mod encode;
 pub mod error;
 mod linear;
 pub mod reader;
-pub mod records;
+mod records;
 mod summary;
 pub mod writer;
 

@@ -57,10 +57,10 @@ pub struct Chunk<'a> {
     pub records: &'a [u8],
 }
 
-/// The records the reader acts on.
+/// The records whose contents the reader uses. (Chunks are opened by [`chunk`]; the Footer is
+/// read in summary.rs; Data End and the rest are acted on by their opcode alone.)
 #[derive(Debug)]
 pub enum Record<'a> {
-    Header,
     Schema {
         id: u16,
         name: &'a str,
@@ -76,14 +76,7 @@ pub enum Record<'a> {
         log_time: u64,
         data: &'a [u8],
     },
-    Chunk(Chunk<'a>),
-    DataEnd,
-    Footer {
-        summary_start: u64,
-        summary_offset_start: u64,
-        summary_crc: u32,
-    },
-    /// Any other record (indexes, statistics, attachments, metadata, private records).
+    /// Any other record.
     Other,
 }
 
@@ -142,7 +135,6 @@ impl<'a> Fields<'a> {
 pub fn parse(opcode: u8, body: &[u8]) -> Result<Record<'_>, McapError> {
     let mut f = Fields { rest: body, record: name(opcode) };
     Ok(match opcode {
-        OP_HEADER => Record::Header,
         OP_SCHEMA => Record::Schema { id: f.u16("id")?, name: f.string("name")? },
         OP_CHANNEL => Record::Channel {
             id: f.u16("id")?,
@@ -157,13 +149,6 @@ pub fn parse(opcode: u8, body: &[u8]) -> Result<Record<'_>, McapError> {
             let _publish_time = f.u64("publish_time")?;
             Record::Message { channel_id, log_time, data: f.rest }
         }
-        OP_CHUNK => Record::Chunk(chunk(body)?),
-        OP_DATA_END => Record::DataEnd,
-        OP_FOOTER => Record::Footer {
-            summary_start: f.u64("summary_start")?,
-            summary_offset_start: f.u64("summary_offset_start")?,
-            summary_crc: f.u32("summary_crc")?,
-        },
         _ => Record::Other,
     })
 }
