@@ -1,6 +1,6 @@
 //! The filter: a [`State`] and its [`Covariance`], changed only together.
 
-use crate::covariance::{Covariance, CovarianceView, UpdateForm, UpdateScratch};
+use crate::covariance::{BlockTransforms, Covariance, CovarianceView, UpdateForm, UpdateScratch};
 use crate::error::{FilterError, Result};
 use crate::gating::{Gating, UpdateReport};
 use crate::manifold::Manifold;
@@ -41,12 +41,13 @@ pub struct Filter {
     scratch: UpdateScratch,
     transition: Option<Transition>,
     propagation: PropagationScratch,
+    /// The error reset's transforms of the last update (buffers reused).
+    resets: BlockTransforms,
     /// N of the observability-constrained update; `None` (the default) leaves it off.
     unobservable: Option<UnobservableDirections>,
 }
 
-/// Buffers of [`Filter::propagate`], reused across steps (one step allocates only
-/// the rollback copy of the model's block values).
+/// Buffers of [`Filter::propagate`], reused across steps.
 #[derive(Clone, Debug)]
 struct PropagationScratch {
     /// Per model block: its error-state range, its offset in Φ, its DOF.
@@ -538,17 +539,18 @@ impl Filter {
         let Some(dx) = &out.dx else { return Ok(report(false)) };
         self.state.boxplus_all(dx)?;
         if self.options.reset_jacobian {
-            let mut resets = Vec::new();
+            let resets = &mut self.resets;
+            resets.clear();
             for b in self.state.estimated_blocks() {
                 let r = self.state.error_range(b)?;
-                let mut g = vec![0.0; r.len() * r.len()];
-                if self.state.reset_jacobian(b, &dx[r.clone()], &mut g)? {
-                    resets.push((r.start, r.len(), g));
+                let g = resets.push(r.start, r.len());
+                if !self.state.reset_jacobian(b, &dx[r.clone()], g)? {
+                    resets.pop();
                 }
             }
-            self.cov.apply_block_transforms(&resets);
+            self.cov.apply_block_transforms(resets);
             if let Some(u) = &mut self.unobservable {
-                u.apply_block_transforms(&resets);
+                u.apply_block_transforms(resets);
             }
         }
         Ok(report(true))

@@ -102,13 +102,13 @@ fn imu_samples_allocate_nothing_in_steady_state_and_scans_a_bounded_amount() {
     );
     assert!(max == 0, "allocations per IMU sample in steady state: mean {mean:.2}, max {max}");
     // A barometer sample: its report and its noise matrix (2), and the window's update when
-    // one closes (about 80). Its random walk leaves the IMU's deferred cross terms
+    // one closes (about 40). Its random walk leaves the IMU's deferred cross terms
     // deferred (eskf::Covariance::add_noise), so the IMU samples after it allocate nothing.
     assert!(
         median_baro <= 4 && max_baro <= 200,
         "allocations per barometer sample: median {median_baro}, max {max_baro}"
     );
-    // Per scan: about 500 plus 6 per point on this flight (median 733 at 39 points,
+    // Per scan: about 300 plus 6 per point on this flight (median 532 at 39 points,
     // docs/performance.md); twice that fails, so a change that doubles them is seen.
     for &(n, points) in &scan_counts {
         assert!(n <= 1000 + 12 * points, "{n} allocations for a scan of {points} points");

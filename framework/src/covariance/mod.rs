@@ -22,7 +22,7 @@ mod augment;
 mod propagate;
 mod update;
 
-pub(crate) use update::transform_segment;
+pub(crate) use update::{transform_segment, BlockTransforms};
 pub use update::{UpdateForm, UpdateScratch};
 
 use crate::error::{FilterError, Result};

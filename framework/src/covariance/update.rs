@@ -205,38 +205,32 @@ impl Covariance {
     }
 
     /// `P ← G P Gᵀ` for a block-diagonal G that is the identity except on the listed
-    /// blocks: `(start, d, g)` with g d x d row-major. This is the error reset after
-    /// injecting a correction. Works on contiguous column slices: O(n Σd²).
-    pub(crate) fn apply_block_transforms(&mut self, blocks: &[(usize, usize, Vec<f64>)]) {
-        if blocks.is_empty() {
+    /// blocks. This is the error reset after injecting a correction. Works on contiguous
+    /// column slices for the rows and on the block's columns row by row: O(n Σd²).
+    pub(crate) fn apply_block_transforms(&mut self, transforms: &BlockTransforms) {
+        if transforms.is_empty() {
             return;
         }
         let n = self.dim();
-        let max_d = blocks.iter().map(|b| b.1).max().unwrap_or(0);
-        let mut buf = vec![0.0f64; max_d];
+        let mut buf = vec![0.0f64; transforms.max_dof()];
         // Rows: P[b, c] ← G P[b, c] for every column c.
         for c in 0..n {
             let col = self.p.col_as_slice_mut(c);
-            for (start, d, g) in blocks {
-                transform_segment(&mut col[*start..*start + *d], g, &mut buf);
+            for (start, d, g) in transforms.iter() {
+                transform_segment(&mut col[start..start + d], g, &mut buf);
             }
         }
-        // Columns: P[·, b] ← P[·, b] Gᵀ, i.e. every row segment of the block's columns
-        // is multiplied by G. Work on a row-major copy of the d columns.
-        let mut rows = vec![0.0f64; n * max_d];
-        for (start, d, g) in blocks {
-            let (start, d) = (*start, *d);
-            for j in 0..d {
-                for (r, v) in self.p.col_as_slice(start + j).iter().enumerate() {
-                    rows[r * d + j] = *v;
-                }
-            }
+        // Columns: P[r, b] ← G P[r, b] for every row r (P[·, b] Gᵀ), gathered across the
+        // block's d columns.
+        let mut row = vec![0.0f64; transforms.max_dof()];
+        for (start, d, g) in transforms.iter() {
             for r in 0..n {
-                transform_segment(&mut rows[r * d..r * d + d], g, &mut buf);
-            }
-            for j in 0..d {
-                for (r, v) in self.p.col_as_slice_mut(start + j).iter_mut().enumerate() {
-                    *v = rows[r * d + j];
+                for (j, x) in row[..d].iter_mut().enumerate() {
+                    *x = self.p[(r, start + j)];
+                }
+                transform_segment(&mut row[..d], g, &mut buf);
+                for (j, x) in row[..d].iter().enumerate() {
+                    self.p[(r, start + j)] = *x;
                 }
             }
         }
@@ -266,4 +260,53 @@ pub(crate) fn transform_segment(x: &mut [f64], g: &[f64], buf: &mut [f64]) {
         buf[i] = (0..d).map(|j| g[i * d + j] * x[j]).sum();
     }
     x.copy_from_slice(&buf[..d]);
+}
+
+/// A block-diagonal transform that is the identity except on some blocks: per block its
+/// first error-state index and dimension d, and its d x d matrix, row-major. Its buffers
+/// are reused from one update's reset to the next.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct BlockTransforms {
+    blocks: Vec<(usize, usize)>,
+    g: Vec<f64>,
+}
+
+impl BlockTransforms {
+    pub(crate) fn clear(&mut self) {
+        self.blocks.clear();
+        self.g.clear();
+    }
+
+    /// Appends a block of `d` dims at `start` and returns its matrix to fill (zeros).
+    pub(crate) fn push(&mut self, start: usize, d: usize) -> &mut [f64] {
+        self.blocks.push((start, d));
+        let at = self.g.len();
+        self.g.resize(at + d * d, 0.0);
+        &mut self.g[at..]
+    }
+
+    /// Drops the block pushed last (its transform turned out to be the identity).
+    pub(crate) fn pop(&mut self) {
+        if let Some((_, d)) = self.blocks.pop() {
+            self.g.truncate(self.g.len() - d * d);
+        }
+    }
+
+    pub(crate) fn is_empty(&self) -> bool {
+        self.blocks.is_empty()
+    }
+
+    pub(crate) fn max_dof(&self) -> usize {
+        self.blocks.iter().map(|b| b.1).max().unwrap_or(0)
+    }
+
+    /// `(start, d, G)` per block.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = (usize, usize, &[f64])> + '_ {
+        let mut at = 0;
+        self.blocks.iter().map(move |&(start, d)| {
+            let g = &self.g[at..at + d * d];
+            at += d * d;
+            (start, d, g)
+        })
+    }
 }

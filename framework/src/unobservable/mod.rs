@@ -11,7 +11,7 @@
 
 mod project;
 
-use crate::covariance::transform_segment;
+use crate::covariance::{transform_segment, BlockTransforms};
 use crate::error::{FilterError, Result};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par};
@@ -131,15 +131,14 @@ impl UnobservableDirections {
     }
 
     /// The error reset after an update: `N[b, :] ← G_b N[b, :]` for each listed block
-    /// `(start, d, G_b row-major)`, as the covariance gets `G P Gᵀ`, so that the
+    /// (`BlockTransforms`), as the covariance gets `G P Gᵀ`, so that the
     /// information along N, `Nᵀ P⁻¹ N`, is unchanged by the reset.
-    pub(crate) fn apply_block_transforms(&mut self, blocks: &[(usize, usize, Vec<f64>)]) {
-        let max_d = blocks.iter().map(|b| b.1).max().unwrap_or(0);
-        let mut buf = vec![0.0; max_d];
+    pub(crate) fn apply_block_transforms(&mut self, transforms: &BlockTransforms) {
+        let mut buf = vec![0.0; transforms.max_dof()];
         for c in 0..self.directions() {
             let col = self.n.col_as_slice_mut(c);
-            for (start, d, g) in blocks {
-                transform_segment(&mut col[*start..*start + *d], g, &mut buf);
+            for (start, d, g) in transforms.iter() {
+                transform_segment(&mut col[start..start + d], g, &mut buf);
             }
         }
     }
