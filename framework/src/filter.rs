@@ -548,7 +548,7 @@ impl Filter {
                     resets.pop();
                 }
             }
-            self.cov.apply_block_transforms(resets);
+            self.cov.apply_block_transforms(&mut *resets);
             if let Some(u) = &mut self.unobservable {
                 u.apply_block_transforms(resets);
             }

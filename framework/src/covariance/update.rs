@@ -207,31 +207,47 @@ impl Covariance {
     /// `P ← G P Gᵀ` for a block-diagonal G that is the identity except on the listed
     /// blocks. This is the error reset after injecting a correction. Works on contiguous
     /// column slices for the rows and on the block's columns row by row: O(n Σd²).
-    pub(crate) fn apply_block_transforms(&mut self, transforms: &BlockTransforms) {
+    pub(crate) fn apply_block_transforms(&mut self, transforms: &mut BlockTransforms) {
         if transforms.is_empty() {
             return;
         }
         let n = self.dim();
-        let mut buf = vec![0.0f64; transforms.max_dof()];
-        // Rows: P[b, c] ← G P[b, c] for every column c.
-        for c in 0..n {
-            let col = self.p.col_as_slice_mut(c);
-            for (start, d, g) in transforms.iter() {
-                transform_segment(&mut col[start..start + d], g, &mut buf);
+        let BlockTransforms { blocks, g, buf, row, columns } = transforms;
+        let max_d = blocks.iter().map(|b| b.1).max().unwrap_or(0);
+        buf.resize(max_d, 0.0);
+        row.resize(max_d, 0.0);
+        let mut at = 0;
+        for &(start, d) in blocks.iter() {
+            let gb = &g[at..at + d * d];
+            at += d * d;
+            // Rows: P[b, c] ← G P[b, c] for every column c.
+            for c in 0..n {
+                transform_segment(&mut self.p.col_as_slice_mut(c)[start..start + d], gb, buf);
             }
-        }
-        // Columns: P[r, b] ← G P[r, b] for every row r (P[·, b] Gᵀ), gathered across the
-        // block's d columns.
-        let mut row = vec![0.0f64; transforms.max_dof()];
-        for (start, d, g) in transforms.iter() {
-            for r in 0..n {
-                for (j, x) in row[..d].iter_mut().enumerate() {
-                    *x = self.p[(r, start + j)];
+            // Columns: P[r, b] ← G P[r, b] for every row r (P[·, b] Gᵀ), on a copy of the
+            // block's d columns (d memcpys each way). The blocks are disjoint, so the order
+            // of the passes does not matter.
+            columns.resize(n * d, 0.0);
+            for j in 0..d {
+                columns[j * n..(j + 1) * n].copy_from_slice(self.p.col_as_slice(start + j));
+            }
+            match <&[f64; 9]>::try_from(gb) {
+                Ok(g3) => transform_rows_3(columns, n, g3),
+                Err(_) => {
+                    let row = &mut row[..d];
+                    for r in 0..n {
+                        for (j, x) in row.iter_mut().enumerate() {
+                            *x = columns[j * n + r];
+                        }
+                        transform_segment(row, gb, buf);
+                        for (j, x) in row.iter().enumerate() {
+                            columns[j * n + r] = *x;
+                        }
+                    }
                 }
-                transform_segment(&mut row[..d], g, &mut buf);
-                for (j, x) in row[..d].iter().enumerate() {
-                    self.p[(r, start + j)] = *x;
-                }
+            }
+            for j in 0..d {
+                self.p.col_as_slice_mut(start + j).copy_from_slice(&columns[j * n..(j + 1) * n]);
             }
         }
     }
@@ -243,6 +259,19 @@ impl Covariance {
                 self.p[(j, i)] = self.p[(i, j)];
             }
         }
+    }
+}
+
+/// Each row `r` of three columns of length `n`, stored one after another in `columns`:
+/// `(c0[r], c1[r], c2[r]) ← G (c0[r], c1[r], c2[r])`, G row-major 3 x 3.
+fn transform_rows_3(columns: &mut [f64], n: usize, g: &[f64; 9]) {
+    let (c0, rest) = columns.split_at_mut(n);
+    let (c1, c2) = rest.split_at_mut(n);
+    for ((a, b), c) in c0.iter_mut().zip(c1.iter_mut()).zip(c2[..n].iter_mut()) {
+        let (x, y, z) = (*a, *b, *c);
+        *a = g[0] * x + g[1] * y + g[2] * z;
+        *b = g[3] * x + g[4] * y + g[5] * z;
+        *c = g[6] * x + g[7] * y + g[8] * z;
     }
 }
 
@@ -269,6 +298,10 @@ pub(crate) fn transform_segment(x: &mut [f64], g: &[f64], buf: &mut [f64]) {
 pub(crate) struct BlockTransforms {
     blocks: Vec<(usize, usize)>,
     g: Vec<f64>,
+    /// Scratch of the transform: a segment's product, one row of a block, a block's columns.
+    buf: Vec<f64>,
+    row: Vec<f64>,
+    columns: Vec<f64>,
 }
 
 impl BlockTransforms {
