@@ -161,16 +161,17 @@ impl PointNoise {
 /// First order: exact as the angular sigmas go to zero. Fails for points closer than
 /// [`MIN_RANGE`] or non-finite input.
 pub fn spherical_point_covariance(point: &Vector3<f64>, sigmas: &SphericalSigmas) -> Result<Matrix3<f64>> {
-    let (rho, u) = range_and_direction(point, "point noise", "detection")?;
+    let (_, u) = range_and_direction(point, "point noise", "detection")?;
     if !(sigmas.range.is_finite() && sigmas.azimuth.is_finite() && sigmas.elevation.is_finite()) {
         return Err(FilterError::model("point noise", format!("non-finite spherical sigmas {sigmas:?}")));
     }
-    let azimuth = point.y.atan2(point.x);
-    let elevation = point.z.atan2(point.xy().norm());
-    let (sa, ca) = azimuth.sin_cos();
-    let (se, ce) = elevation.sin_cos();
-    let d_azimuth = Vector3::new(-sa, ca, 0.0) * (rho * ce);
-    let d_elevation = Vector3::new(-se * ca, -se * sa, ce) * rho;
+    // ∂p/∂azimuth = ρ cos(el) (−sin az, cos az, 0) and ∂p/∂elevation =
+    // ρ (−sin el cos az, −sin el sin az, cos el), written with the point's coordinates
+    // (no trigonometry: ρ cos el = |p_xy|, ρ sin el = z). On the z axis the azimuth is 0.
+    let rxy = point.xy().norm();
+    let (ca, sa) = if rxy > 0.0 { (point.x / rxy, point.y / rxy) } else { (1.0, 0.0) };
+    let d_azimuth = Vector3::new(-sa * rxy, ca * rxy, 0.0);
+    let d_elevation = Vector3::new(-point.z * ca, -point.z * sa, rxy);
     let j = Matrix3::from_columns(&[u, d_azimuth, d_elevation]);
     let variances = Vector3::new(sigmas.range.powi(2), sigmas.azimuth.powi(2), sigmas.elevation.powi(2));
     Ok(j * Matrix3::from_diagonal(&variances) * j.transpose())
