@@ -100,18 +100,29 @@ impl Covariance {
                 (a, b, c)
             }
         };
-        for j in 0..k {
-            for i in 0..k {
-                paa[(i, j)] = pm[(index[i], index[j])];
+        // A contiguous set (an IMU's blocks, in order) is read and written as a view.
+        let start = index.first().copied().unwrap_or(0);
+        let contiguous = index.last().is_some_and(|&last| last + 1 - start == k);
+        if contiguous {
+            matmul(tmp.as_mut(), Accum::Replace, phi, pm.as_ref().submatrix(start, start, k, k), 1.0, Par::Seq);
+        } else {
+            for j in 0..k {
+                for i in 0..k {
+                    paa[(i, j)] = pm[(index[i], index[j])];
+                }
             }
+            matmul(tmp.as_mut(), Accum::Replace, phi, paa.as_ref(), 1.0, Par::Seq);
         }
-        matmul(tmp.as_mut(), Accum::Replace, phi, paa.as_ref(), 1.0, Par::Seq);
         out.copy_from(q);
         matmul(out.as_mut(), Accum::Add, tmp.as_ref(), phi.transpose(), 1.0, Par::Seq);
+        // Average with the transpose so P_aa stays exactly symmetric.
+        let mut write = |i: usize, j: usize, v: f64| match contiguous {
+            true => pm[(start + i, start + j)] = v,
+            false => pm[(index[i], index[j])] = v,
+        };
         for j in 0..k {
             for i in 0..k {
-                // Average with the transpose so P_aa stays exactly symmetric.
-                pm[(index[i], index[j])] = 0.5 * (out[(i, j)] + out[(j, i)]);
+                write(i, j, 0.5 * (out[(i, j)] + out[(j, i)]));
             }
         }
 
