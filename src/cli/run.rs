@@ -129,19 +129,28 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
         Some(f) => Some(GroundTruth::File(f)),
         None => Some(GroundTruth::Poses(&input.truth)),
     };
+    // The data files on a thread of their own, beside the plots and the report: they share
+    // nothing but the run's output, read-only.
     let writing = Instant::now();
-    write_outputs(&args.out, &out, ground_truth)?;
-    let files_s = writing.elapsed().as_secs_f64();
-    let metrics = if input.truth.len() >= 3 {
-        Some(super::eval::run_metrics(&out, &input.truth, input.true_extrinsics, duration_s)?)
-    } else {
-        None
-    };
-    let plots = rio_report::PlotInputs { run: &out, truth: &input.truth, true_extrinsics: input.true_extrinsics };
-    write_reports(&args.out, &ReportInputs { summary: &text, metrics: metrics.as_ref(), plots: Some(plots) })?;
-    let total_s = writing.elapsed().as_secs_f64();
-    let written =
-        format!("written in {total_s:.2} s: data files {files_s:.2} s, plots and report {:.2} s", total_s - files_s);
+    let (files, reports) = std::thread::scope(|scope| {
+        let files = scope.spawn(|| write_outputs(&args.out, &out, ground_truth).map(|()| writing.elapsed()));
+        let reports = (|| {
+            let metrics = match input.truth.len() >= 3 {
+                true => Some(super::eval::run_metrics(&out, &input.truth, input.true_extrinsics, duration_s)?),
+                false => None,
+            };
+            let plots =
+                rio_report::PlotInputs { run: &out, truth: &input.truth, true_extrinsics: input.true_extrinsics };
+            write_reports(&args.out, &ReportInputs { summary: &text, metrics: metrics.as_ref(), plots: Some(plots) })
+        })()
+        .map(|()| writing.elapsed());
+        (files.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)), reports)
+    });
+    let (files_s, reports_s) = (files?.as_secs_f64(), reports?.as_secs_f64());
+    let written = format!(
+        "written in {:.2} s: data files {files_s:.2} s, beside them plots and report {reports_s:.2} s",
+        files_s.max(reports_s)
+    );
     let mavlink = bridge.map(|b| mavlink_line(&b, &args.mavlink)).unwrap_or_default();
     super::print_stdout(&format!("{text}\n{mavlink}output: {} ({written})\n", args.out.display()));
     Ok(())
