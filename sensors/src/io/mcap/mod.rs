@@ -1,4 +1,4 @@
-//! ROS 2 MCAP files (https://mcap.dev/spec): a streaming reader and a writer, with CDR
+//! ROS 2 MCAP files (<https://mcap.dev/spec>): a streaming reader and a writer, with CDR
 //! framing. Our own implementation of the format, with pure-Rust zstd and lz4.
 
 pub mod cdr;

@@ -1,4 +1,4 @@
-//! MCAP records (https://mcap.dev/spec): `opcode u8, length u64, body`, little-endian. Only the
+//! MCAP records (<https://mcap.dev/spec>): `opcode u8, length u64, body`, little-endian. Only the
 //! records a ROS 2 reader needs are parsed; every other one is skipped by its opcode and length.
 
 use super::error::McapError;
