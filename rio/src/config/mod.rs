@@ -390,7 +390,8 @@ pub struct UpdateSwitches {
     pub trails: bool,
     /// Landmark-distance updates. Default true.
     pub landmarks: bool,
-    /// How the Doppler velocities enter the filter. Default `bias-compensated`.
+    /// How the Doppler velocities enter the filter. Default `bias-compensated`; also
+    /// `per-point` and `direction-calibrated` (docs/rio-models.md).
     pub doppler_model: DopplerModel,
     /// After this many scans in a row whose (bias-compensated) Doppler update failed its
     /// gate, the velocity is taken to have changed in a way the IMU model does not know (a
@@ -424,6 +425,10 @@ pub enum DopplerModel {
     /// All points compressed into one 3D radar-velocity measurement with the
     /// errors-in-variables bias of the noisy directions removed (models::EgoVelocity).
     BiasCompensated,
+    /// The same 3D measurement with each detection's direction replaced by its expected
+    /// true direction under the learnt distribution of measured directions
+    /// (doppler::direction_prior): no attenuation left to model.
+    DirectionCalibrated,
 }
 
 /// Real-time behaviour of [`crate::OnlineEstimator`] (docs/flight-stack.md).

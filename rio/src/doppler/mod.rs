@@ -1,3 +1,4 @@
+pub mod direction_prior;
 pub mod noise_level;
 pub mod ransac;
 pub mod static_points;

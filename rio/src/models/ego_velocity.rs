@@ -77,6 +77,16 @@ pub struct TimeShift {
     pub rate: Vector3<f64>,
 }
 
+/// One Doppler equation `d = −uᵀ v_R` of the fit: its regressor `u` (radar frame), the
+/// covariance of that regressor's error (weights and, for measured directions, the
+/// attenuation), and the Doppler, m/s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DopplerRow {
+    pub direction: Vector3<f64>,
+    pub covariance: Matrix3<f64>,
+    pub doppler: f64,
+}
+
 /// The noise model behind an [`EgoVelocity`] measurement (docs/rio-models.md, "Radar
 /// noise from the data").
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -139,6 +149,29 @@ impl EgoVelocity {
         points: impl IntoIterator<Item = &'a RadarPoint>,
         noise: &EgoVelocityNoise,
     ) -> Result<Self> {
+        let rows = points
+            .into_iter()
+            .map(|p| {
+                let point = DopplerPoint::new(&p.position, p.doppler)?;
+                let covariance = direction_covariance(&p.position, &noise.point_noise)?;
+                Ok(DopplerRow { direction: point.direction, covariance, doppler: p.doppler })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Self::from_rows(state, imu, extrinsics, gyro, &rows, noise)
+    }
+
+    /// The measurement from Doppler rows whose regressors are given: the measured unit
+    /// directions ([`EgoVelocity::from_points_with`]), or their expected true directions
+    /// (doppler::direction_prior, with `noise.direction_scale` 0: nothing left to
+    /// attenuate). Fails as [`EgoVelocity::from_points_with`].
+    pub fn from_rows(
+        state: &State,
+        imu: &ImuBlocks,
+        extrinsics: RadarExtrinsics,
+        gyro: Vector3<f64>,
+        rows: &[DopplerRow],
+        noise: &EgoVelocityNoise,
+    ) -> Result<Self> {
         let sigma = noise.doppler_sigma;
         check_sigma(NAME, "doppler sigma", sigma)?;
         if !gyro.iter().all(|w| w.is_finite()) {
@@ -146,16 +179,17 @@ impl EgoVelocity {
         }
         let v_hat = radar_velocity(state, imu.velocity, imu.orientation, imu.gyro_bias, &extrinsics, &gyro)?;
         let (mut info, mut spurious, mut rhs) = (Matrix3::zeros(), Matrix3::zeros(), Vector3::zeros());
-        let mut weighted = Vec::new();
-        for p in points {
-            let point = DopplerPoint::new(&p.position, p.doppler)?;
-            let u = point.direction;
-            let sigma_u = direction_covariance(&p.position, &noise.point_noise)?;
+        let mut weighted = Vec::with_capacity(rows.len());
+        for row in rows {
+            let (u, sigma_u) = (row.direction, row.covariance);
             let weight = 1.0 / (sigma * sigma + (v_hat.transpose() * sigma_u * v_hat)[(0, 0)]);
+            if !(weight.is_finite() && u.iter().all(|c| c.is_finite()) && row.doppler.is_finite()) {
+                return Err(FilterError::model(NAME, format!("row {row:?} is not finite")));
+            }
             info += u * u.transpose() * weight;
             spurious += sigma_u * (weight * noise.direction_scale);
-            rhs -= u * (point.doppler * weight);
-            weighted.push((u, point.doppler, weight));
+            rhs -= u * (row.doppler * weight);
+            weighted.push((u, row.doppler, weight));
         }
         let n = weighted.len();
         if n < 4 {

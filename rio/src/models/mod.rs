@@ -24,7 +24,7 @@ pub mod radar_geometry;
 pub mod trail_distance;
 
 pub use doppler::{DopplerPoint, DopplerVelocity};
-pub use ego_velocity::{direction_covariance, EgoVelocity, EgoVelocityNoise, TimeShift};
+pub use ego_velocity::{direction_covariance, DopplerRow, EgoVelocity, EgoVelocityNoise, TimeShift};
 pub use extrinsics::{Calibration, RadarExtrinsics};
 pub use landmark_distance::{LandmarkDistance, LandmarkObservation};
 pub use landmark_init::{initialize_landmark, LandmarkInit};

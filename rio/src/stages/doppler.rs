@@ -4,6 +4,7 @@
 
 use super::counts;
 use crate::config::{DopplerModel, RadarNoiseConfig, RioConfig};
+use crate::doppler::direction_prior::DirectionPrior;
 use crate::doppler::noise_level::{DopplerNoiseLevel, ScanResiduals, MAX_PREDICTION_EXCESS};
 use crate::doppler::ransac::{estimate_ego_velocity, RansacConfig};
 use crate::doppler::static_points::{clipped_variance, select_static};
@@ -11,7 +12,9 @@ use crate::doppler::unwrap::{unwrap_points, DopplerUnwrapConfig};
 use crate::estimator::{EstimatorWarning, ScanData, ScanStage, StageContext, StageReport, UpdateCounts};
 use crate::matching::merge::merge_close_detections;
 use crate::models::doppler::radar_velocity;
-use crate::models::{direction_covariance, DopplerVelocity, EgoVelocity, EgoVelocityNoise, TimeShift};
+use crate::models::{
+    direction_covariance, DopplerRow, DopplerVelocity, EgoVelocity, EgoVelocityNoise, PointNoise, TimeShift,
+};
 use eskf::Result;
 use nalgebra::Vector3;
 use sensors::imu::GRAVITY;
@@ -50,6 +53,9 @@ pub struct DopplerStageConfig {
     /// `[association] merge_within`: the static points published to the matching stages are
     /// merged this close (rio::matching::merge).
     pub merge_within: f64,
+    /// `[preprocess]` max_abs_azimuth_deg and max_abs_elevation_deg: where detections can
+    /// be (the support of the direction prior).
+    pub angle_gate_deg: (f64, f64),
 }
 
 impl DopplerStageConfig {
@@ -63,6 +69,7 @@ impl DopplerStageConfig {
             gate_probability: config.gating.doppler,
             reset_after: config.updates.doppler_reset_after_scans,
             merge_within: config.association.merge_within,
+            angle_gate_deg: (config.preprocess.max_abs_azimuth_deg, config.preprocess.max_abs_elevation_deg),
         }
     }
 }
@@ -76,12 +83,15 @@ pub struct DopplerStage {
     noise_level: DopplerNoiseLevel,
     /// Scans in a row whose Doppler update failed its gate (`updates.doppler_reset_after_scans`).
     rejected_in_a_row: usize,
+    /// Where the static points are measured (doppler::direction_prior).
+    directions: DirectionPrior,
 }
 
 impl DopplerStage {
     pub fn new(config: DopplerStageConfig) -> Self {
         let noise_level = DopplerNoiseLevel::new(config.radar.doppler_sigma_m_s, config.radar.typical_direction_term());
-        DopplerStage { config, noise_level, rejected_in_a_row: 0 }
+        let directions = DirectionPrior::new(config.angle_gate_deg.0, config.angle_gate_deg.1);
+        DopplerStage { config, noise_level, rejected_in_a_row: 0, directions }
     }
 
     /// The radar noise learnt so far: Doppler σ (m/s) and the ratio of the true angular σ
@@ -125,8 +135,11 @@ impl ScanStage for DopplerStage {
             // No static scene: a chance consensus of clutter. Neither updated nor learnt from.
             report.updates.rejected = inliers.len();
             report.warnings.push(EstimatorWarning::NotStaticScene { scale });
-        } else if self.config.update {
-            self.update(ctx, &inliers, candidates, &noise, report)?;
+        } else {
+            if self.config.update {
+                self.update(ctx, &inliers, candidates, &noise, report)?;
+            }
+            self.directions.observe(&inliers);
         }
         self.finish_report(report)
     }
@@ -225,7 +238,9 @@ impl DopplerStage {
                 report.updates = counts(&ctx.filter.update(&model)?);
                 Ok(())
             }
-            DopplerModel::BiasCompensated => self.compensated_update(ctx, inliers, candidates, noise, report),
+            DopplerModel::BiasCompensated | DopplerModel::DirectionCalibrated => {
+                self.compensated_update(ctx, inliers, candidates, noise, report)
+            }
         }
     }
 
@@ -240,8 +255,14 @@ impl DopplerStage {
         report: &mut StageReport,
     ) -> Result<()> {
         let (blocks, state, gyro) = (ctx.blocks, ctx.filter.state(), ctx.imu_sample.gyro);
-        let mut model = match EgoVelocity::from_points_with(state, &blocks.imu, blocks.extrinsics, gyro, inliers, noise)
-        {
+        let fitted = match self.calibrated_rows(inliers, noise) {
+            Some(rows) => {
+                let noise = EgoVelocityNoise { direction_scale: 0.0, unmodelled_attenuation: 0.0, ..*noise };
+                EgoVelocity::from_rows(state, &blocks.imu, blocks.extrinsics, gyro, &rows, &noise)
+            }
+            None => EgoVelocity::from_points_with(state, &blocks.imu, blocks.extrinsics, gyro, inliers, noise),
+        };
+        let mut model = match fitted {
             Ok(m) => m.gated(self.config.gate_probability)?,
             Err(e) => {
                 report.warnings.push(EstimatorWarning::NoDopplerUpdate { error: e });
@@ -271,6 +292,26 @@ impl DopplerStage {
         report.updates =
             UpdateCounts { accepted: whole.accepted * inliers.len(), rejected: whole.rejected * inliers.len() };
         Ok(())
+    }
+
+    /// With `DopplerModel::DirectionCalibrated` and spherical point noise: the Doppler rows
+    /// with each point's expected true direction (doppler::direction_prior) at the learnt
+    /// angular noise, weighted by the working noise's direction covariance.
+    fn calibrated_rows(&mut self, inliers: &[RadarPoint], noise: &EgoVelocityNoise) -> Option<Vec<DopplerRow>> {
+        let PointNoise::Spherical(working) = noise.point_noise else { return None };
+        if self.config.model != DopplerModel::DirectionCalibrated {
+            return None;
+        }
+        let PointNoise::Spherical(learnt) = noise.point_noise.with_angles_scaled(noise.direction_scale.sqrt()) else {
+            return None;
+        };
+        self.directions.refresh(&learnt);
+        let rows = inliers.iter().map(|p| {
+            let estimate = self.directions.estimate(&p.position, &learnt)?;
+            let covariance = direction_covariance(&p.position, &PointNoise::Spherical(working)).ok()?;
+            Some(DopplerRow { direction: estimate.mean, covariance, doppler: p.doppler })
+        });
+        rows.collect()
     }
 
     /// The velocity changed in a way the IMU model missed: widen its covariance by the

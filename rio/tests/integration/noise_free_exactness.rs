@@ -44,7 +44,7 @@ fn exact_directions(mut c: RioConfig) -> RioConfig {
 fn doppler_only_is_exact_on_noise_free_data() {
     let sim = clean_flight();
     assert!(sim.stats.flight_length_m > 10.0);
-    for model in [DopplerModel::PerPoint, DopplerModel::BiasCompensated] {
+    for model in [DopplerModel::PerPoint, DopplerModel::BiasCompensated, DopplerModel::DirectionCalibrated] {
         let mut config = exact_directions(RioConfig::default()).ablation(Ablation::DopplerOnly);
         config.updates.doppler_model = model;
         let e = max_error(&sim, &config);

@@ -1,0 +1,281 @@
+//! Where a radar's static points really are, given where it measured them: the density
+//! of the measured azimuths and elevations, learnt over the recent scans, turned into
+//! each detection's expected true direction by Tweedie's formula (docs/rio-models.md,
+//! "Direction-calibrated Doppler update").
+//!
+//! For an angle measured as `ã = a + n`, `n ~ N(0, σ²)`, and any distribution of the true
+//! `a`, the posterior mean and variance follow from the density `p` of the *measured*
+//! angles alone (Efron 2011, "Tweedie's formula and selection bias"):
+//!
+//! ```text
+//! E[a | ã] = ã + σ² (log p)'(ã),    Var[a | ã] = σ² (1 + σ² (log p)''(ã))
+//! ```
+//!
+//! Inside a field of view whose measured density is flat, a detection is where it was
+//! measured; near the edge the density falls and the formula moves it inwards, by as much
+//! as the edge says. The density is estimated within the preprocessing gate only, with a
+//! kernel renormalised at the gate, so a gate narrower than the field of view (which
+//! keeps only the inward-noisy detections there) does not read as an edge.
+
+use crate::models::SphericalSigmas;
+use nalgebra::{Matrix2x3, Matrix3, Vector3};
+use sensors::RadarPoint;
+
+/// Width of a histogram bin, rad (0.25°).
+const BIN: f64 = 0.25 * std::f64::consts::PI / 180.0;
+/// Memory of the density, in points: each new point weighs `1/MEMORY` of the total.
+const MEMORY: f64 = 5000.0;
+/// Points seen before the density is used (before: a flat prior, no shift).
+const MIN_POINTS: f64 = 300.0;
+/// Kernel bandwidth as a share of the angle's σ: narrow enough not to flatten the edge
+/// (the smoothing adds `(SMOOTHING σ)²` to the measured spread), wide enough to smooth
+/// the histogram.
+const SMOOTHING: f64 = 0.5;
+/// The log density is floored at this share of its peak: beyond the field of view, where
+/// nothing is measured, the shift is bounded by [`MAX_SHIFT_SIGMAS`] instead of infinite.
+const DENSITY_FLOOR: f64 = 1e-3;
+/// Largest posterior shift, in σ (a Gaussian error rarely exceeds it).
+const MAX_SHIFT_SIGMAS: f64 = 2.0;
+/// Bounds of the posterior variance, as shares of `σ²`: a log-concave prior only narrows
+/// it, a two-peaked one can widen it; an estimated density's curvature is noisy at both
+/// ends.
+const VARIANCE_SHARE: (f64, f64) = (0.05, 2.0);
+
+/// The density of one measured angle over `[−limit, limit]`.
+#[derive(Clone, Debug)]
+struct AngleDensity {
+    limit: f64,
+    counts: Vec<f64>,
+    /// `(log p)'` and `(log p)''` at the bin centres, from the last refresh (zero: flat).
+    slope: Vec<f64>,
+    curvature: Vec<f64>,
+}
+
+impl AngleDensity {
+    fn new(limit_rad: f64) -> Self {
+        let bins = ((2.0 * limit_rad / BIN).ceil() as usize).max(1);
+        AngleDensity { limit: limit_rad, counts: vec![0.0; bins], slope: vec![0.0; bins], curvature: vec![0.0; bins] }
+    }
+
+    fn bin_position(&self, angle: f64) -> f64 {
+        (angle + self.limit) / BIN - 0.5
+    }
+
+    fn add(&mut self, angle: f64) {
+        let i = self.bin_position(angle).round();
+        if angle.is_finite() && i >= 0.0 && (i as usize) < self.counts.len() {
+            self.counts[i as usize] += 1.0;
+        }
+    }
+
+    /// Recomputes the log-density derivatives with a Gaussian kernel of `bandwidth` rad,
+    /// renormalised by the kernel's mass inside the histogram (no data beyond the gate is
+    /// not a density of zero).
+    fn refresh(&mut self, bandwidth: f64) {
+        let n = self.counts.len();
+        let h = (bandwidth / BIN).max(1.0);
+        let reach = (3.0 * h).ceil() as isize;
+        let kernel: Vec<f64> = (-reach..=reach).map(|k| (-0.5 * (k as f64 / h).powi(2)).exp()).collect();
+        let density: Vec<f64> = (0..n as isize)
+            .map(|i| {
+                let (mut mass, mut norm) = (0.0, 0.0);
+                for (k, w) in (-reach..=reach).zip(&kernel) {
+                    if let Some(c) = usize::try_from(i + k).ok().and_then(|j| self.counts.get(j)) {
+                        mass += w * c;
+                        norm += w;
+                    }
+                }
+                mass / norm
+            })
+            .collect();
+        let floor = DENSITY_FLOOR * density.iter().cloned().fold(0.0, f64::max) + f64::MIN_POSITIVE;
+        let log: Vec<f64> = density.iter().map(|d| (d + floor).ln()).collect();
+        self.slope = gradient(&log);
+        self.curvature = gradient(&self.slope);
+    }
+
+    /// `((log p)', (log p)'')` at `angle`, linearly interpolated.
+    fn derivatives(&self, angle: f64) -> (f64, f64) {
+        let x = self.bin_position(angle).clamp(0.0, (self.counts.len() - 1) as f64);
+        let (i, f) = (x.floor() as usize, x.fract());
+        let j = (i + 1).min(self.counts.len() - 1);
+        let lerp = |v: &[f64]| v[i] + f * (v[j] - v[i]);
+        (lerp(&self.slope), lerp(&self.curvature))
+    }
+
+    /// The posterior mean and variance of the true angle measured as `angle` with noise σ.
+    fn posterior(&self, angle: f64, sigma: f64) -> (f64, f64) {
+        let var = sigma * sigma;
+        let (slope, curvature) = self.derivatives(angle);
+        let shift = (var * slope).clamp(-MAX_SHIFT_SIGMAS * sigma, MAX_SHIFT_SIGMAS * sigma);
+        let share = (1.0 + var * curvature).clamp(VARIANCE_SHARE.0, VARIANCE_SHARE.1);
+        (angle + shift, var * share)
+    }
+}
+
+/// Central differences per bin (one-sided at the ends), per radian.
+fn gradient(v: &[f64]) -> Vec<f64> {
+    let n = v.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+            if b > a {
+                (v[b] - v[a]) / ((b - a) as f64 * BIN)
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// The expected true direction of a detection and its covariance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DirectionEstimate {
+    /// `E[u | ũ]`, radar frame: shorter than a unit vector by the angles' remaining spread.
+    pub mean: Vector3<f64>,
+    /// `Cov[u | ũ]` to first order, tangential to the mean direction.
+    pub covariance: Matrix3<f64>,
+}
+
+/// The learnt density of a radar's measured azimuths and elevations (taken as
+/// independent), within the preprocessing gate.
+#[derive(Clone, Debug)]
+pub struct DirectionPrior {
+    azimuth: AngleDensity,
+    elevation: AngleDensity,
+    /// Points in the histograms (forgotten ones weigh less).
+    weight: f64,
+}
+
+impl DirectionPrior {
+    /// An empty prior over `|azimuth| ≤ max_abs_azimuth_deg` and `|elevation| ≤
+    /// max_abs_elevation_deg` (the preprocessing gate, `[preprocess]`).
+    pub fn new(max_abs_azimuth_deg: f64, max_abs_elevation_deg: f64) -> Self {
+        DirectionPrior {
+            azimuth: AngleDensity::new(max_abs_azimuth_deg.clamp(1.0, 180.0).to_radians()),
+            elevation: AngleDensity::new(max_abs_elevation_deg.clamp(1.0, 90.0).to_radians()),
+            weight: 0.0,
+        }
+    }
+
+    /// Adds a scan's static points (radar frame), forgetting the oldest share.
+    pub fn observe(&mut self, points: &[RadarPoint]) {
+        let keep = (-(points.len() as f64) / MEMORY).exp();
+        for density in [&mut self.azimuth, &mut self.elevation] {
+            density.counts.iter_mut().for_each(|c| *c *= keep);
+        }
+        self.weight *= keep;
+        for p in points {
+            let (azimuth, elevation) = angles(&p.position);
+            self.azimuth.add(azimuth);
+            self.elevation.add(elevation);
+            self.weight += 1.0;
+        }
+    }
+
+    /// Recomputes the densities' derivatives for the angular noise `sigmas` (before the
+    /// scan's [`DirectionPrior::estimate`]s). Flat until `MIN_POINTS` were seen.
+    pub fn refresh(&mut self, sigmas: &SphericalSigmas) {
+        if self.weight < MIN_POINTS {
+            return;
+        }
+        self.azimuth.refresh(SMOOTHING * sigmas.azimuth);
+        self.elevation.refresh(SMOOTHING * sigmas.elevation);
+    }
+
+    /// The expected true direction of a detection at `position` (radar frame) whose angles
+    /// have the noise `sigmas`. None for a point at the origin or not finite.
+    pub fn estimate(&self, position: &Vector3<f64>, sigmas: &SphericalSigmas) -> Option<DirectionEstimate> {
+        if !(position.iter().all(|c| c.is_finite()) && position.norm() > 0.0) {
+            return None;
+        }
+        let (azimuth, elevation) = angles(position);
+        let (a, var_a) = self.azimuth.posterior(azimuth, sigmas.azimuth);
+        let (e, var_e) = self.elevation.posterior(elevation, sigmas.elevation);
+        // E[cos x] = cos m e^(−s²/2), E[sin x] = sin m e^(−s²/2) for x ~ N(m, s²).
+        let (ka, ke) = ((-0.5 * var_a).exp(), (-0.5 * var_e).exp());
+        let (cos_e, sin_e) = (e.cos() * ke, e.sin() * ke);
+        let mean = Vector3::new(cos_e * a.cos() * ka, cos_e * a.sin() * ka, sin_e);
+        let jacobian =
+            Matrix2x3::new(-e.cos() * a.sin(), e.cos() * a.cos(), 0.0, -e.sin() * a.cos(), -e.sin() * a.sin(), e.cos());
+        let spread = nalgebra::Matrix2::new(var_a, 0.0, 0.0, var_e);
+        Some(DirectionEstimate { mean, covariance: jacobian.transpose() * spread * jacobian })
+    }
+}
+
+/// `(atan2(y, x), atan2(z, hypot(x, y)))`, rad.
+fn angles(p: &Vector3<f64>) -> (f64, f64) {
+    (p.y.atan2(p.x), p.z.atan2(p.x.hypot(p.y)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn point(azimuth_deg: f64, elevation_deg: f64) -> RadarPoint {
+        let (a, e) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
+        RadarPoint {
+            position: Vector3::new(e.cos() * a.cos(), e.cos() * a.sin(), e.sin()) * 3.0,
+            doppler: 0.0,
+            intensity: None,
+        }
+    }
+
+    fn sigmas(az_deg: f64, el_deg: f64) -> SphericalSigmas {
+        SphericalSigmas { range: 0.05, azimuth: az_deg.to_radians(), elevation: el_deg.to_radians() }
+    }
+
+    /// Measured elevations of a uniform ±15° field of view with 3° noise, from a fixed
+    /// quasi-random sequence (no RNG dependency in a unit test).
+    fn box_prior(gate_deg: f64) -> DirectionPrior {
+        let mut prior = DirectionPrior::new(65.0, gate_deg);
+        let mut pts = Vec::new();
+        for i in 0..4000 {
+            let u = (i as f64 * 0.618_033_988_75).fract();
+            let w = (i as f64 * 0.754_877_666_2).fract().max(1e-12);
+            let z = (-2.0 * w.ln()).sqrt() * (2.0 * std::f64::consts::PI * (i as f64 * 0.569_840_290_99).fract()).cos();
+            let elevation = -15.0 + 30.0 * u + 3.0 * z;
+            if elevation.abs() <= gate_deg {
+                pts.push(point(0.0, elevation));
+            }
+        }
+        prior.observe(&pts);
+        prior.refresh(&sigmas(1.5, 3.0));
+        prior
+    }
+
+    fn estimated_elevation_deg(prior: &DirectionPrior, elevation_deg: f64) -> f64 {
+        let d = prior.estimate(&point(0.0, elevation_deg).position, &sigmas(1.5, 3.0)).unwrap().mean;
+        d.z.atan2(d.x.hypot(d.y)).to_degrees()
+    }
+
+    #[test]
+    fn interior_points_stay_and_edge_points_move_inwards() {
+        let prior = box_prior(25.0);
+        assert!(estimated_elevation_deg(&prior, 0.0).abs() < 0.3);
+        assert!((estimated_elevation_deg(&prior, 5.0) - 5.0).abs() < 0.5);
+        // Measured 20° beyond a 15° edge: the truth is near the edge.
+        let beyond = estimated_elevation_deg(&prior, 20.0);
+        assert!(beyond < 18.0 && beyond > 13.0, "{beyond}");
+        assert!((estimated_elevation_deg(&prior, -20.0) + beyond).abs() < 0.7);
+    }
+
+    #[test]
+    fn a_gate_inside_the_field_of_view_is_not_an_edge() {
+        // Gated at 10° inside a 15° field: the points near 10° stay near 10°.
+        let prior = box_prior(10.0);
+        assert!((estimated_elevation_deg(&prior, 9.5) - 9.5).abs() < 0.6, "{}", estimated_elevation_deg(&prior, 9.5));
+    }
+
+    #[test]
+    fn empty_and_exact_priors_do_not_move_points() {
+        // Flat: only the second-order shortening of the mean, which tilts it by hundredths.
+        let prior = DirectionPrior::new(65.0, 25.0);
+        assert!((estimated_elevation_deg(&prior, 20.0) - 20.0).abs() < 0.05);
+        let exact = box_prior(25.0);
+        let d = exact.estimate(&point(10.0, 20.0).position, &sigmas(0.0, 0.0)).unwrap();
+        assert!((d.mean - point(10.0, 20.0).position / 3.0).norm() < 1e-12);
+        assert_eq!(d.covariance, Matrix3::zeros());
+        assert!(exact.estimate(&Vector3::zeros(), &sigmas(1.0, 1.0)).is_none());
+    }
+}
