@@ -116,6 +116,10 @@ pub enum PointRejection {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FilteredPoints {
     pub points: Vec<RadarPoint>,
+    /// The points dropped by the azimuth or elevation gate alone (finite, in range): what
+    /// the radar measured beyond the gate, for a stage that learns where detections are
+    /// (doppler::direction_prior).
+    pub outside_angles: Vec<RadarPoint>,
     pub counts: PointFilterCounts,
 }
 
@@ -153,7 +157,15 @@ pub fn check_point(point: &RadarPoint, config: &PointFilterConfig) -> Result<(),
 pub fn filter_points(points: &[RadarPoint], config: &PointFilterConfig) -> FilteredPoints {
     let mut kept = Vec::with_capacity(points.len());
     let counts = filter_points_into(points, config, &mut kept);
-    FilteredPoints { points: kept, counts }
+    let outside_angles = if counts.outside_azimuth + counts.outside_elevation > 0 {
+        let outside = |p: &&RadarPoint| {
+            matches!(check_point(p, config), Err(PointRejection::OutsideAzimuth | PointRejection::OutsideElevation))
+        };
+        points.iter().filter(outside).copied().collect()
+    } else {
+        Vec::new()
+    };
+    FilteredPoints { points: kept, outside_angles, counts }
 }
 
 /// Clears `kept`, fills it with the points that pass every gate (input order) and
@@ -191,6 +203,20 @@ mod tests {
     fn spherical(range: f64, azimuth_deg: f64, elevation_deg: f64) -> RadarPoint {
         let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
         point(range * el.cos() * az.cos(), range * el.cos() * az.sin(), range * el.sin())
+    }
+
+    #[test]
+    fn the_points_beyond_the_angle_gates_alone_are_kept_aside() {
+        let config = PointFilterConfig::default();
+        let beyond = [spherical(3.0, 70.0, 0.0), spherical(3.0, 0.0, 30.0)];
+        let dropped_otherwise = [spherical(20.0, 70.0, 0.0), point(f64::NAN, 0.0, 0.0)];
+        let mut input = vec![spherical(3.0, 10.0, 5.0)];
+        input.extend(beyond);
+        input.extend(dropped_otherwise);
+        let filtered = filter_points(&input, &config);
+        assert_eq!(filtered.points, vec![input[0]]);
+        assert_eq!(filtered.outside_angles, beyond.to_vec());
+        assert_eq!(filter_points(&input[..1], &config).outside_angles, vec![]);
     }
 
     #[test]

@@ -13,9 +13,10 @@
 //!
 //! Inside a field of view whose measured density is flat, a detection is where it was
 //! measured; near the edge the density falls and the formula moves it inwards, by as much
-//! as the edge says. The density is estimated within the preprocessing gate only, with a
-//! kernel renormalised at the gate, so a gate narrower than the field of view (which
-//! keeps only the inward-noisy detections there) does not read as an edge.
+//! as the edge says. The density is learnt from every detection in range, beyond the
+//! preprocessing's angle gate too: conditioned on its measured angle a point's posterior
+//! does not depend on the gate, so a gate narrower than the field of view (which keeps
+//! only the inward-noisy detections near it) is no edge.
 
 use crate::models::SphericalSigmas;
 use nalgebra::{Matrix2x3, Matrix3, Vector3};
@@ -28,12 +29,18 @@ const MEMORY: f64 = 5000.0;
 /// Points seen before the density is used (before: a flat prior, no shift).
 const MIN_POINTS: f64 = 300.0;
 /// Kernel bandwidth as a share of the angle's σ: narrow enough not to flatten the edge
-/// (the smoothing adds `(SMOOTHING σ)²` to the measured spread), wide enough to smooth
-/// the histogram.
-const SMOOTHING: f64 = 0.5;
+/// (the smoothing adds `(SMOOTHING σ)²` to the measured spread: at half of σ the mission's
+/// scans at twice the default noise came out 1.8 % short along the velocity, at a quarter
+/// 0.5 %), wide enough to smooth the histogram.
+const SMOOTHING: f64 = 0.25;
 /// The log density is floored at this share of its peak: beyond the field of view, where
 /// nothing is measured, the shift is bounded by [`MAX_SHIFT_SIGMAS`] instead of infinite.
 const DENSITY_FLOOR: f64 = 1e-3;
+/// Scans between recomputations of the densities' derivatives (the density has a memory
+/// of tens of scans; a new σ recomputes at once).
+const REFRESH_SCANS: u32 = 8;
+/// Relative change of an angular σ that recomputes the derivatives before their time.
+const REFRESH_SIGMA_CHANGE: f64 = 0.05;
 /// Largest posterior shift, in σ (a Gaussian error rarely exceeds it).
 const MAX_SHIFT_SIGMAS: f64 = 2.0;
 /// Bounds of the posterior variance, as shares of `σ²`: a log-concave prior only narrows
@@ -69,8 +76,7 @@ impl AngleDensity {
     }
 
     /// Recomputes the log-density derivatives with a Gaussian kernel of `bandwidth` rad,
-    /// renormalised by the kernel's mass inside the histogram (no data beyond the gate is
-    /// not a density of zero).
+    /// renormalised by the kernel's mass inside the histogram at its ends.
     fn refresh(&mut self, bandwidth: f64) {
         let n = self.counts.len();
         let h = (bandwidth / BIN).max(1.0);
@@ -145,26 +151,39 @@ pub struct DirectionPrior {
     elevation: AngleDensity,
     /// Points in the histograms (forgotten ones weigh less).
     weight: f64,
+    /// The σ of the last recomputation, and the scans observed since.
+    refreshed_at: Option<SphericalSigmas>,
+    scans_since_refresh: u32,
+}
+
+impl Default for DirectionPrior {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 impl DirectionPrior {
-    /// An empty prior over `|azimuth| ≤ max_abs_azimuth_deg` and `|elevation| ≤
-    /// max_abs_elevation_deg` (the preprocessing gate, `[preprocess]`).
-    pub fn new(max_abs_azimuth_deg: f64, max_abs_elevation_deg: f64) -> Self {
+    /// An empty prior over the directions in front of the radar (|azimuth| and |elevation|
+    /// up to 90°).
+    pub fn new() -> Self {
         DirectionPrior {
-            azimuth: AngleDensity::new(max_abs_azimuth_deg.clamp(1.0, 180.0).to_radians()),
-            elevation: AngleDensity::new(max_abs_elevation_deg.clamp(1.0, 90.0).to_radians()),
+            azimuth: AngleDensity::new(std::f64::consts::FRAC_PI_2),
+            elevation: AngleDensity::new(std::f64::consts::FRAC_PI_2),
             weight: 0.0,
+            refreshed_at: None,
+            scans_since_refresh: 0,
         }
     }
 
-    /// Adds a scan's static points (radar frame), forgetting the oldest share.
+    /// Adds detections (radar frame), forgetting the oldest share: every detection of a
+    /// scan in range, inside the angle gate and beyond it, so that the gate is no edge.
     pub fn observe(&mut self, points: &[RadarPoint]) {
         let keep = (-(points.len() as f64) / MEMORY).exp();
         for density in [&mut self.azimuth, &mut self.elevation] {
             density.counts.iter_mut().for_each(|c| *c *= keep);
         }
         self.weight *= keep;
+        self.scans_since_refresh += 1;
         for p in points {
             let (azimuth, elevation) = angles(&p.position);
             self.azimuth.add(azimuth);
@@ -174,13 +193,26 @@ impl DirectionPrior {
     }
 
     /// Recomputes the densities' derivatives for the angular noise `sigmas` (before the
-    /// scan's [`DirectionPrior::estimate`]s). Flat until `MIN_POINTS` were seen.
+    /// scan's [`DirectionPrior::estimate`]s) when they are due: every `REFRESH_SCANS`
+    /// observations, or at once for a σ changed by `REFRESH_SIGMA_CHANGE`. Flat until
+    /// `MIN_POINTS` were seen.
     pub fn refresh(&mut self, sigmas: &SphericalSigmas) {
-        if self.weight < MIN_POINTS {
+        let changed = |a: f64, b: f64| (a - b).abs() > REFRESH_SIGMA_CHANGE * b.abs().max(f64::MIN_POSITIVE);
+        let due = match &self.refreshed_at {
+            None => true,
+            Some(last) => {
+                self.scans_since_refresh >= REFRESH_SCANS
+                    || changed(sigmas.azimuth, last.azimuth)
+                    || changed(sigmas.elevation, last.elevation)
+            }
+        };
+        if self.weight < MIN_POINTS || !due {
             return;
         }
         self.azimuth.refresh(SMOOTHING * sigmas.azimuth);
         self.elevation.refresh(SMOOTHING * sigmas.elevation);
+        self.refreshed_at = Some(*sigmas);
+        self.scans_since_refresh = 0;
     }
 
     /// The expected true direction of a detection at `position` (radar frame) whose angles
@@ -225,20 +257,19 @@ mod tests {
         SphericalSigmas { range: 0.05, azimuth: az_deg.to_radians(), elevation: el_deg.to_radians() }
     }
 
-    /// Measured elevations of a uniform ±15° field of view with 3° noise, from a fixed
-    /// quasi-random sequence (no RNG dependency in a unit test).
-    fn box_prior(gate_deg: f64) -> DirectionPrior {
-        let mut prior = DirectionPrior::new(65.0, gate_deg);
-        let mut pts = Vec::new();
-        for i in 0..4000 {
-            let u = (i as f64 * 0.618_033_988_75).fract();
-            let w = (i as f64 * 0.754_877_666_2).fract().max(1e-12);
-            let z = (-2.0 * w.ln()).sqrt() * (2.0 * std::f64::consts::PI * (i as f64 * 0.569_840_290_99).fract()).cos();
-            let elevation = -15.0 + 30.0 * u + 3.0 * z;
-            if elevation.abs() <= gate_deg {
-                pts.push(point(0.0, elevation));
-            }
-        }
+    /// Measured elevations of a uniform ±`half_fov_deg` field of view with 3° noise, from
+    /// a fixed quasi-random sequence (no RNG dependency in a unit test).
+    fn box_prior(half_fov_deg: f64) -> DirectionPrior {
+        let mut prior = DirectionPrior::new();
+        let pts: Vec<_> = (0..20000)
+            .map(|i| {
+                let u = (i as f64 * 0.618_033_988_75).fract();
+                let w = (i as f64 * 0.754_877_666_2).fract().max(1e-12);
+                let phase = 2.0 * std::f64::consts::PI * (i as f64 * 0.569_840_290_99).fract();
+                let z = (-2.0 * w.ln()).sqrt() * phase.cos();
+                point(0.0, half_fov_deg * (2.0 * u - 1.0) + 3.0 * z)
+            })
+            .collect();
         prior.observe(&pts);
         prior.refresh(&sigmas(1.5, 3.0));
         prior
@@ -251,28 +282,31 @@ mod tests {
 
     #[test]
     fn interior_points_stay_and_edge_points_move_inwards() {
-        let prior = box_prior(25.0);
+        let prior = box_prior(15.0);
         assert!(estimated_elevation_deg(&prior, 0.0).abs() < 0.3);
         assert!((estimated_elevation_deg(&prior, 5.0) - 5.0).abs() < 0.5);
-        // Measured 20° beyond a 15° edge: the truth is near the edge.
-        let beyond = estimated_elevation_deg(&prior, 20.0);
-        assert!(beyond < 18.0 && beyond > 13.0, "{beyond}");
-        assert!((estimated_elevation_deg(&prior, -20.0) + beyond).abs() < 0.7);
+        // Measured 20°, 5° beyond a 15° edge: the exact posterior mean of a uniform field
+        // of view is that of N(20°, 3²) cut at 15°, 13.8° (the shift is bounded at 2σ).
+        for measured in [20.0, -20.0] {
+            let e = estimated_elevation_deg(&prior, measured).abs();
+            assert!((13.5..15.5).contains(&e), "{measured}: {e}");
+        }
     }
 
     #[test]
-    fn a_gate_inside_the_field_of_view_is_not_an_edge() {
-        // Gated at 10° inside a 15° field: the points near 10° stay near 10°.
-        let prior = box_prior(10.0);
-        assert!((estimated_elevation_deg(&prior, 9.5) - 9.5).abs() < 0.6, "{}", estimated_elevation_deg(&prior, 9.5));
+    fn points_well_inside_a_wide_field_of_view_stay() {
+        // ±30°: a point measured at 24° (where a ±25° gate would cut) is 2σ from the edge.
+        let prior = box_prior(30.0);
+        let e = estimated_elevation_deg(&prior, 24.0);
+        assert!((e - 24.0).abs() < 0.6, "{e}");
     }
 
     #[test]
     fn empty_and_exact_priors_do_not_move_points() {
         // Flat: only the second-order shortening of the mean, which tilts it by hundredths.
-        let prior = DirectionPrior::new(65.0, 25.0);
+        let prior = DirectionPrior::new();
         assert!((estimated_elevation_deg(&prior, 20.0) - 20.0).abs() < 0.05);
-        let exact = box_prior(25.0);
+        let exact = box_prior(15.0);
         let d = exact.estimate(&point(10.0, 20.0).position, &sigmas(0.0, 0.0)).unwrap();
         assert!((d.mean - point(10.0, 20.0).position / 3.0).norm() < 1e-12);
         assert_eq!(d.covariance, Matrix3::zeros());

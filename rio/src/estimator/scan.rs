@@ -24,7 +24,13 @@ impl RioEstimator {
             report.warnings.push(EstimatorWarning::NonFinitePointsDropped { count: filtered.counts.non_finite });
         }
         let clone_seq = self.clone_scan_pose(scan)?;
-        let mut data = ScanData { t: scan.t, points: filtered.points, clone_seq, ..ScanData::default() };
+        let mut data = ScanData {
+            t: scan.t,
+            points: filtered.points,
+            outside_angles: filtered.outside_angles,
+            clone_seq,
+            ..ScanData::default()
+        };
         data.set_static_points(None);
         report.preprocess_s = started.elapsed().as_secs_f64();
 

@@ -13,6 +13,8 @@ pub struct ScanData {
     pub t: Time,
     /// The preprocessed points (Doppler-unwrapped once the Doppler stage ran).
     pub points: Vec<RadarPoint>,
+    /// The points the preprocessing's angle gate alone dropped (preprocess::FilteredPoints).
+    pub outside_angles: Vec<RadarPoint>,
     /// The points the Doppler stage found static (None: it found no ego-velocity).
     pub static_points: Option<Vec<RadarPoint>>,
     /// The Doppler noise σ the radar's static points show, as the Doppler stage has

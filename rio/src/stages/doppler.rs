@@ -53,9 +53,6 @@ pub struct DopplerStageConfig {
     /// `[association] merge_within`: the static points published to the matching stages are
     /// merged this close (rio::matching::merge).
     pub merge_within: f64,
-    /// `[preprocess]` max_abs_azimuth_deg and max_abs_elevation_deg: where detections can
-    /// be (the support of the direction prior).
-    pub angle_gate_deg: (f64, f64),
 }
 
 impl DopplerStageConfig {
@@ -69,7 +66,6 @@ impl DopplerStageConfig {
             gate_probability: config.gating.doppler,
             reset_after: config.updates.doppler_reset_after_scans,
             merge_within: config.association.merge_within,
-            angle_gate_deg: (config.preprocess.max_abs_azimuth_deg, config.preprocess.max_abs_elevation_deg),
         }
     }
 }
@@ -90,7 +86,7 @@ pub struct DopplerStage {
 impl DopplerStage {
     pub fn new(config: DopplerStageConfig) -> Self {
         let noise_level = DopplerNoiseLevel::new(config.radar.doppler_sigma_m_s, config.radar.typical_direction_term());
-        let directions = DirectionPrior::new(config.angle_gate_deg.0, config.angle_gate_deg.1);
+        let directions = DirectionPrior::new();
         DopplerStage { config, noise_level, rejected_in_a_row: 0, directions }
     }
 
@@ -111,6 +107,10 @@ impl ScanStage for DopplerStage {
     fn process(&mut self, ctx: &mut StageContext, scan: &mut ScanData, report: &mut StageReport) -> Result<()> {
         for key in ["ransac_inliers", "static_points", "doppler_scale", "doppler_nis"] {
             report.set(key, 0.0);
+        }
+        if self.config.model == DopplerModel::DirectionCalibrated {
+            self.directions.observe(&scan.points);
+            self.directions.observe(&scan.outside_angles);
         }
         scan.points = self.unwrap(ctx, &scan.points, report)?;
         let seed = match estimate_ego_velocity(&scan.points, &self.config.ransac, ctx.scan_index) {
@@ -135,11 +135,8 @@ impl ScanStage for DopplerStage {
             // No static scene: a chance consensus of clutter. Neither updated nor learnt from.
             report.updates.rejected = inliers.len();
             report.warnings.push(EstimatorWarning::NotStaticScene { scale });
-        } else {
-            if self.config.update {
-                self.update(ctx, &inliers, candidates, &noise, report)?;
-            }
-            self.directions.observe(&inliers);
+        } else if self.config.update {
+            self.update(ctx, &inliers, candidates, &noise, report)?;
         }
         self.finish_report(report)
     }
@@ -255,15 +252,13 @@ impl DopplerStage {
         report: &mut StageReport,
     ) -> Result<()> {
         let (blocks, state, gyro) = (ctx.blocks, ctx.filter.state(), ctx.imu_sample.gyro);
-        let fitted = match self.calibrated_rows(inliers, noise) {
-            Some(rows) => {
-                let noise = EgoVelocityNoise { direction_scale: 0.0, unmodelled_attenuation: 0.0, ..*noise };
-                EgoVelocity::from_rows(state, &blocks.imu, blocks.extrinsics, gyro, &rows, &noise)
-            }
-            None => EgoVelocity::from_points_with(state, &blocks.imu, blocks.extrinsics, gyro, inliers, noise),
+        let fitted = match self.config.model {
+            DopplerModel::DirectionCalibrated => self.calibrated_model(ctx, inliers, noise),
+            _ => EgoVelocity::from_points_with(state, &blocks.imu, blocks.extrinsics, gyro, inliers, noise)
+                .map(|m| (m.measured, m)),
         };
-        let mut model = match fitted {
-            Ok(m) => m.gated(self.config.gate_probability)?,
+        let (plain_fit, mut model) = match fitted {
+            Ok((fit, m)) => (fit, m.gated(self.config.gate_probability)?),
             Err(e) => {
                 report.warnings.push(EstimatorWarning::NoDopplerUpdate { error: e });
                 return Ok(());
@@ -273,7 +268,7 @@ impl DopplerStage {
         // Every static scene teaches the noise level, whether or not the filter agrees with
         // it: learning only from accepted scans would keep the scans whose attenuation the
         // current level under-models out.
-        self.learn_noise(ctx, inliers, &model, noise.kept_variance)?;
+        self.learn_noise(ctx, inliers, &model, &plain_fit, noise.kept_variance)?;
         let update = ctx.filter.update(&model)?;
         report.set("doppler_nis", update.groups.first().map_or(0.0, |g| g.statistic));
         let mut whole = counts(&update);
@@ -294,20 +289,47 @@ impl DopplerStage {
         Ok(())
     }
 
-    /// With `DopplerModel::DirectionCalibrated` and spherical point noise: the Doppler rows
-    /// with each point's expected true direction (doppler::direction_prior) at the learnt
-    /// angular noise, weighted by the working noise's direction covariance.
-    fn calibrated_rows(&mut self, inliers: &[RadarPoint], noise: &EgoVelocityNoise) -> Option<Vec<DopplerRow>> {
-        let PointNoise::Spherical(working) = noise.point_noise else { return None };
-        if self.config.model != DopplerModel::DirectionCalibrated {
-            return None;
+    /// The direction-calibrated measurement (docs/rio-models.md, "Direction-calibrated
+    /// Doppler update") and the plain least-squares fit of the measured directions (for the
+    /// noise level's excess test). The posterior directions use the angular noise as learnt;
+    /// what that noise adds beyond the attenuated model's cap is uncertain (timing errors
+    /// read as direction noise), so the difference it makes to the fit is carried as noise.
+    fn calibrated_model(
+        &mut self,
+        ctx: &StageContext,
+        inliers: &[RadarPoint],
+        noise: &EgoVelocityNoise,
+    ) -> Result<(Vector3<f64>, EgoVelocity)> {
+        let (blocks, state, gyro) = (ctx.blocks, ctx.filter.state(), ctx.imu_sample.gyro);
+        let plain_noise = EgoVelocityNoise { direction_scale: 0.0, unmodelled_attenuation: 0.0, ..*noise };
+        let plain = EgoVelocity::from_points_with(state, &blocks.imu, blocks.extrinsics, gyro, inliers, &plain_noise)?;
+        let learnt = self.noise_level.learnt_direction_scale();
+        if let PointNoise::Spherical(sigmas) = self.config.radar.point_noise().with_angles_scaled(learnt.sqrt()) {
+            self.directions.refresh(&sigmas);
         }
-        let PointNoise::Spherical(learnt) = noise.point_noise.with_angles_scaled(noise.direction_scale.sqrt()) else {
+        let Some(rows) = self.calibrated_rows(inliers, noise, learnt) else { return Ok((plain.measured, plain)) };
+        let mut model = EgoVelocity::from_rows(state, &blocks.imu, blocks.extrinsics, gyro, &rows, &plain_noise)?;
+        let capped = self.noise_level.direction_scale();
+        if learnt > capped {
+            if let Some(rows) = self.calibrated_rows(inliers, noise, capped) {
+                let at_cap = EgoVelocity::from_rows(state, &blocks.imu, blocks.extrinsics, gyro, &rows, &plain_noise)?;
+                let beyond = model.measured - at_cap.measured;
+                model.covariance += beyond * beyond.transpose();
+            }
+        }
+        Ok((plain.measured, model))
+    }
+
+    /// The Doppler rows with each point's expected true direction (doppler::direction_prior)
+    /// at `kappa` times the configured angular variance, weighted by the working noise's
+    /// direction covariance. None without spherical point noise.
+    fn calibrated_rows(&self, inliers: &[RadarPoint], noise: &EgoVelocityNoise, kappa: f64) -> Option<Vec<DopplerRow>> {
+        let PointNoise::Spherical(working) = noise.point_noise else { return None };
+        let PointNoise::Spherical(sigmas) = self.config.radar.point_noise().with_angles_scaled(kappa.sqrt()) else {
             return None;
         };
-        self.directions.refresh(&learnt);
         let rows = inliers.iter().map(|p| {
-            let estimate = self.directions.estimate(&p.position, &learnt)?;
+            let estimate = self.directions.estimate(&p.position, &sigmas)?;
             let covariance = direction_covariance(&p.position, &PointNoise::Spherical(working)).ok()?;
             Some(DopplerRow { direction: estimate.mean, covariance, doppler: p.doppler })
         });
@@ -343,12 +365,13 @@ impl DopplerStage {
         ctx: &mut StageContext,
         inliers: &[RadarPoint],
         model: &EgoVelocity,
+        plain_fit: &Vector3<f64>,
         kept_variance: f64,
     ) -> Result<()> {
         let (v, covariance) = model.predicted(ctx.filter)?;
         let configured = self.config.radar.point_noise();
         if let Some(scan) = ScanResiduals::about_prediction(inliers, &v, &covariance, &configured, kept_variance) {
-            if scan.excess_over_fit(inliers, &model.measured, kept_variance) <= MAX_PREDICTION_EXCESS {
+            if scan.excess_over_fit(inliers, plain_fit, kept_variance) <= MAX_PREDICTION_EXCESS {
                 self.noise_level.observe(&scan);
             }
         }
