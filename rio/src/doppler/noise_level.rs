@@ -162,6 +162,14 @@ impl DopplerNoiseLevel {
         }
     }
 
+    /// The same prior centred on `κ = kappa` instead of 1 (its weight unchanged): what the
+    /// filter assumes of the angular noise before the radar has moved.
+    pub fn starting_at_direction_scale(mut self, kappa: f64) -> Self {
+        self.estimate[1] = kappa.clamp(0.0, MAX_LEARNT_SCALE);
+        self.prior_rhs = self.prior_normal * self.estimate;
+        self
+    }
+
     /// The Doppler noise variance `a`, (m/s)².
     pub fn doppler_variance(&self) -> f64 {
         self.estimate[0]
@@ -265,6 +273,22 @@ mod tests {
         }
         assert!((level.direction_scale() - kappa).abs() < 0.15, "{}", level.direction_scale());
         assert!((level.doppler_variance().sqrt() - 0.03).abs() < 0.003);
+    }
+
+    #[test]
+    fn a_prior_started_high_holds_at_rest_and_comes_down_when_moving() {
+        let (a, kappa, c1) = (0.03f64.powi(2), 1.0, 2e-3);
+        let mut level = DopplerNoiseLevel::new(0.05, c1).starting_at_direction_scale(MAX_DIRECTION_SCALE);
+        let mut rng = GaussianRng::new(5);
+        for _ in 0..45 {
+            level.observe(&scan(&mut rng, 40, a, kappa, 1e-7));
+        }
+        assert!((level.direction_scale() - MAX_DIRECTION_SCALE).abs() < 0.2, "{}", level.direction_scale());
+        for k in 0..300 {
+            let speed2 = 0.2 + (k % 10) as f64 * 0.2;
+            level.observe(&scan(&mut rng, 40, a, kappa, c1 * speed2));
+        }
+        assert!((level.direction_scale() - kappa).abs() < 0.15, "{}", level.direction_scale());
     }
 
     #[test]

@@ -5,7 +5,7 @@
 use super::counts;
 use crate::config::{DopplerModel, RadarNoiseConfig, RioConfig};
 use crate::doppler::direction_prior::DirectionPrior;
-use crate::doppler::noise_level::{DopplerNoiseLevel, ScanResiduals, MAX_PREDICTION_EXCESS};
+use crate::doppler::noise_level::{DopplerNoiseLevel, ScanResiduals, MAX_DIRECTION_SCALE, MAX_PREDICTION_EXCESS};
 use crate::doppler::ransac::{estimate_ego_velocity, RansacConfig};
 use crate::doppler::static_points::{clipped_variance, select_static};
 use crate::doppler::unwrap::{unwrap_points, DopplerUnwrapConfig};
@@ -85,7 +85,13 @@ pub struct DopplerStage {
 
 impl DopplerStage {
     pub fn new(config: DopplerStageConfig) -> Self {
-        let noise_level = DopplerNoiseLevel::new(config.radar.doppler_sigma_m_s, config.radar.typical_direction_term());
+        let mut noise_level =
+            DopplerNoiseLevel::new(config.radar.doppler_sigma_m_s, config.radar.typical_direction_term());
+        if config.model == DopplerModel::DirectionCalibrated {
+            // Before the first motion the angular noise is unknown; this model loses more by
+            // under-correcting the take-off than by over-correcting it (docs/rio-models.md).
+            noise_level = noise_level.starting_at_direction_scale(MAX_DIRECTION_SCALE);
+        }
         let directions = DirectionPrior::new();
         DopplerStage { config, noise_level, rejected_in_a_row: 0, directions }
     }
