@@ -20,9 +20,11 @@
 //! IMU windows of the latest `still_scans` radar-rest scans agree, which the acceleration
 //! that starts or ends a motion breaks.
 
+mod angular_rate;
 mod model;
 mod stillness;
 
+pub use angular_rate::ZeroAngularRate;
 pub use model::ZeroVelocity;
 pub use stillness::ImuStillness;
 
@@ -59,6 +61,9 @@ pub struct ZeroVelocityConfig {
     pub accel_shift_floor_m_s2: f64,
     /// Smallest shift of the mean angular rate that is motion, rad/s. Default 0.002.
     pub gyro_shift_floor_rad_s: f64,
+    /// At rest, also the zero-angular-rate update: the window's mean gyro reading measures
+    /// the gyro bias (stages::zero_velocity::ZeroAngularRate). Default true.
+    pub angular_rate: bool,
 }
 
 impl Default for ZeroVelocityConfig {
@@ -73,6 +78,7 @@ impl Default for ZeroVelocityConfig {
             still_scans: 15,
             accel_shift_floor_m_s2: 0.02,
             gyro_shift_floor_rad_s: 0.002,
+            angular_rate: true,
         }
     }
 }
@@ -120,11 +126,26 @@ impl ScanStage for ZeroVelocityStage {
             false
         };
         report.set("at_rest", f64::from(u8::from(rest)));
+        report.set("angular_rate_accepted", 0.0);
         if rest {
             let model = ZeroVelocity::new(ctx.blocks.imu.velocity, self.config.sigma_m_s)?
                 .gated(self.config.gate_probability)?;
             report.updates = super::counts(&ctx.filter.update(&model)?);
+            self.update_angular_rate(ctx, report)?;
         }
+        Ok(())
+    }
+}
+
+impl ZeroVelocityStage {
+    /// The zero-angular-rate update of the latest IMU window, when configured.
+    fn update_angular_rate(&self, ctx: &mut StageContext, report: &mut StageReport) -> Result<()> {
+        let Some((mean, sigma)) = self.stillness.latest_gyro().filter(|_| self.config.angular_rate) else {
+            return Ok(());
+        };
+        let model = ZeroAngularRate::new(ctx.blocks.imu.gyro_bias, mean, sigma)?.gated(self.config.gate_probability)?;
+        let taken = super::counts(&ctx.filter.update(&model)?);
+        report.set("angular_rate_accepted", taken.accepted as f64);
         Ok(())
     }
 }

@@ -75,6 +75,12 @@ impl ImuStillness {
         self.recent.len() == self.windows && self.agree()
     }
 
+    /// The latest window's mean angular rate and the σ of that mean from the window's own
+    /// scatter, rad/s, per axis (None before a window).
+    pub fn latest_gyro(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        self.recent.back().map(|w| (w.gyro, w.gyro_sigma))
+    }
+
     /// A scan at which the radar says motion breaks the run.
     pub fn reset(&mut self) {
         self.recent.clear();
@@ -124,5 +130,7 @@ mod tests {
         assert!(broke <= 10 && 0.5 * 0.3 * t * t < 0.02, "broke at window {broke}");
         still.reset();
         assert!(!still.observe(&window(3.0, |_| g)));
+        let (gyro, sigma) = still.latest_gyro().unwrap();
+        assert_eq!((gyro, sigma), (Vector3::zeros(), Vector3::zeros()));
     }
 }
