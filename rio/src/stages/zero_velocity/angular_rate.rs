@@ -19,7 +19,7 @@ pub struct ZeroAngularRate {
     pub gyro_bias: BlockId<Vector3<f64>>,
     /// `ω̄`: the window's mean gyroscope reading, rad/s (IMU frame).
     pub mean: Vector3<f64>,
-    /// σ of that mean per axis, rad/s (at least [`MIN_SIGMA`]).
+    /// σ of that mean per axis, rad/s (at least `MIN_SIGMA`).
     pub sigma: Vector3<f64>,
     probability: f64,
 }
