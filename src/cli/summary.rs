@@ -119,8 +119,18 @@ fn write_stage(t: &mut String, name: &str, reports: &[&StageReport]) -> std::fmt
         reports.iter().fold((0, 0), |(a, r), s| (a + s.updates.accepted, r + s.updates.rejected));
     let mut ms: Vec<f64> = reports.iter().filter(|s| !s.skipped).map(|s| s.seconds * 1e3).collect();
     ms.sort_by(f64::total_cmp);
-    let median = ms.get(ms.len() / 2).map_or(String::new(), |m| format!("{m:>10.3} ms"));
+    let median = ms.get(ms.len() / 2).map_or(String::new(), |&m| call_time(m));
     writeln!(t, "    {name:<22} {:>8} {:<10}{median}", accepted, format!("({rejected})"))
+}
+
+/// A stage's time per call, given in ms: in µs below 0.01 ms, where three decimals of a
+/// millisecond would print a barometer's or a zero-velocity test's call as 0.000.
+fn call_time(ms: f64) -> String {
+    if ms < 0.01 {
+        format!("{:>10.2} us", ms * 1e3)
+    } else {
+        format!("{ms:>10.3} ms")
+    }
 }
 
 /// `label  median unit (p90, p99)` of a timing, or `none` when nothing was timed.
@@ -166,4 +176,16 @@ fn write_updates(t: &mut String, out: &RunOutput) -> std::fmt::Result {
     }
     let promoted: f64 = out.scans.iter().filter_map(|s| s.value("promoted")).sum();
     writeln!(t, "    landmarks promoted     {promoted:>8}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::call_time;
+
+    #[test]
+    fn short_calls_print_in_microseconds() {
+        assert_eq!(call_time(0.196).trim(), "0.196 ms");
+        assert_eq!(call_time(0.0004).trim(), "0.40 us");
+        assert_eq!(call_time(0.0004).len(), call_time(0.196).len());
+    }
 }
