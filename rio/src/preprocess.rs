@@ -155,16 +155,8 @@ pub fn check_point(point: &RadarPoint, config: &PointFilterConfig) -> Result<(),
 
 /// Filters a scan's points; see [`filter_points_into`] to reuse the output buffer.
 pub fn filter_points(points: &[RadarPoint], config: &PointFilterConfig) -> FilteredPoints {
-    let mut kept = Vec::with_capacity(points.len());
-    let counts = filter_points_into(points, config, &mut kept);
-    let outside_angles = if counts.outside_azimuth + counts.outside_elevation > 0 {
-        let outside = |p: &&RadarPoint| {
-            matches!(check_point(p, config), Err(PointRejection::OutsideAzimuth | PointRejection::OutsideElevation))
-        };
-        points.iter().filter(outside).copied().collect()
-    } else {
-        Vec::new()
-    };
+    let (mut kept, mut outside_angles) = (Vec::with_capacity(points.len()), Vec::new());
+    let counts = filter(points, config, &mut kept, Some(&mut outside_angles));
     FilteredPoints { points: kept, outside_angles, counts }
 }
 
@@ -175,16 +167,31 @@ pub fn filter_points_into(
     config: &PointFilterConfig,
     kept: &mut Vec<RadarPoint>,
 ) -> PointFilterCounts {
+    filter(points, config, kept, None)
+}
+
+/// [`filter_points_into`], also collecting the points the angle gates alone drop.
+fn filter(
+    points: &[RadarPoint],
+    config: &PointFilterConfig,
+    kept: &mut Vec<RadarPoint>,
+    mut outside_angles: Option<&mut Vec<RadarPoint>>,
+) -> PointFilterCounts {
     kept.clear();
     let mut counts = PointFilterCounts { input: points.len(), ..Default::default() };
     for point in points {
-        match check_point(point, config) {
+        let rejection = check_point(point, config);
+        match rejection {
             Ok(()) => kept.push(*point),
             Err(PointRejection::NonFinite) => counts.non_finite += 1,
             Err(PointRejection::OutOfRange) => counts.out_of_range += 1,
             Err(PointRejection::OutsideAzimuth) => counts.outside_azimuth += 1,
             Err(PointRejection::OutsideElevation) => counts.outside_elevation += 1,
             Err(PointRejection::LowIntensity) => counts.low_intensity += 1,
+        }
+        let angles_only = matches!(rejection, Err(PointRejection::OutsideAzimuth | PointRejection::OutsideElevation));
+        if let (true, Some(outside)) = (angles_only, outside_angles.as_deref_mut()) {
+            outside.push(*point);
         }
     }
     counts.kept = kept.len();

@@ -19,7 +19,7 @@
 //! only the inward-noisy detections near it) is no edge.
 
 use crate::models::SphericalSigmas;
-use nalgebra::{Matrix2x3, Matrix3, Vector3};
+use nalgebra::Vector3;
 use sensors::RadarPoint;
 
 /// Width of a histogram bin, rad (0.25°).
@@ -38,7 +38,7 @@ const SMOOTHING: f64 = 0.25;
 const DENSITY_FLOOR: f64 = 1e-3;
 /// Scans between recomputations of the densities' derivatives (the density has a memory
 /// of tens of scans; a new σ recomputes at once).
-const REFRESH_SCANS: u32 = 8;
+const REFRESH_SCANS: u32 = 4;
 /// Relative change of an angular σ that recomputes the derivatives before their time.
 const REFRESH_SIGMA_CHANGE: f64 = 0.05;
 /// Largest posterior shift, in σ (a Gaussian error rarely exceeds it).
@@ -134,17 +134,8 @@ fn gradient(v: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// The expected true direction of a detection and its covariance.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DirectionEstimate {
-    /// `E[u | ũ]`, radar frame: shorter than a unit vector by the angles' remaining spread.
-    pub mean: Vector3<f64>,
-    /// `Cov[u | ũ]` to first order, tangential to the mean direction.
-    pub covariance: Matrix3<f64>,
-}
-
 /// The learnt density of a radar's measured azimuths and elevations (taken as
-/// independent), within the preprocessing gate.
+/// independent), in front of the radar.
 #[derive(Clone, Debug)]
 pub struct DirectionPrior {
     azimuth: AngleDensity,
@@ -175,16 +166,17 @@ impl DirectionPrior {
         }
     }
 
-    /// Adds detections (radar frame), forgetting the oldest share: every detection of a
-    /// scan in range, inside the angle gate and beyond it, so that the gate is no edge.
-    pub fn observe(&mut self, points: &[RadarPoint]) {
-        let keep = (-(points.len() as f64) / MEMORY).exp();
+    /// Adds one scan's detections (radar frame), forgetting the oldest share: every
+    /// detection in range, `inside` the angle gate and `beyond` it, so that the gate is no
+    /// edge.
+    pub fn observe(&mut self, inside: &[RadarPoint], beyond: &[RadarPoint]) {
+        let keep = (-((inside.len() + beyond.len()) as f64) / MEMORY).exp();
         for density in [&mut self.azimuth, &mut self.elevation] {
             density.counts.iter_mut().for_each(|c| *c *= keep);
         }
         self.weight *= keep;
         self.scans_since_refresh += 1;
-        for p in points {
+        for p in inside.iter().chain(beyond) {
             let (azimuth, elevation) = angles(&p.position);
             self.azimuth.add(azimuth);
             self.elevation.add(elevation);
@@ -215,9 +207,10 @@ impl DirectionPrior {
         self.scans_since_refresh = 0;
     }
 
-    /// The expected true direction of a detection at `position` (radar frame) whose angles
-    /// have the noise `sigmas`. None for a point at the origin or not finite.
-    pub fn estimate(&self, position: &Vector3<f64>, sigmas: &SphericalSigmas) -> Option<DirectionEstimate> {
+    /// `E[u | ũ]`, the expected true direction of a detection at `position` (radar frame)
+    /// whose angles have the noise `sigmas`: shorter than a unit vector by the angles'
+    /// remaining spread. None for a point at the origin or not finite.
+    pub fn estimate(&self, position: &Vector3<f64>, sigmas: &SphericalSigmas) -> Option<Vector3<f64>> {
         if !(position.iter().all(|c| c.is_finite()) && position.norm() > 0.0) {
             return None;
         }
@@ -227,11 +220,7 @@ impl DirectionPrior {
         // E[cos x] = cos m e^(−s²/2), E[sin x] = sin m e^(−s²/2) for x ~ N(m, s²).
         let (ka, ke) = ((-0.5 * var_a).exp(), (-0.5 * var_e).exp());
         let (cos_e, sin_e) = (e.cos() * ke, e.sin() * ke);
-        let mean = Vector3::new(cos_e * a.cos() * ka, cos_e * a.sin() * ka, sin_e);
-        let jacobian =
-            Matrix2x3::new(-e.cos() * a.sin(), e.cos() * a.cos(), 0.0, -e.sin() * a.cos(), -e.sin() * a.sin(), e.cos());
-        let spread = nalgebra::Matrix2::new(var_a, 0.0, 0.0, var_e);
-        Some(DirectionEstimate { mean, covariance: jacobian.transpose() * spread * jacobian })
+        Some(Vector3::new(cos_e * a.cos() * ka, cos_e * a.sin() * ka, sin_e))
     }
 }
 
@@ -270,13 +259,13 @@ mod tests {
                 point(0.0, half_fov_deg * (2.0 * u - 1.0) + 3.0 * z)
             })
             .collect();
-        prior.observe(&pts);
+        prior.observe(&pts, &[]);
         prior.refresh(&sigmas(1.5, 3.0));
         prior
     }
 
     fn estimated_elevation_deg(prior: &DirectionPrior, elevation_deg: f64) -> f64 {
-        let d = prior.estimate(&point(0.0, elevation_deg).position, &sigmas(1.5, 3.0)).unwrap().mean;
+        let d = prior.estimate(&point(0.0, elevation_deg).position, &sigmas(1.5, 3.0)).unwrap();
         d.z.atan2(d.x.hypot(d.y)).to_degrees()
     }
 
@@ -308,8 +297,7 @@ mod tests {
         assert!((estimated_elevation_deg(&prior, 20.0) - 20.0).abs() < 0.05);
         let exact = box_prior(15.0);
         let d = exact.estimate(&point(10.0, 20.0).position, &sigmas(0.0, 0.0)).unwrap();
-        assert!((d.mean - point(10.0, 20.0).position / 3.0).norm() < 1e-12);
-        assert_eq!(d.covariance, Matrix3::zeros());
+        assert!((d - point(10.0, 20.0).position / 3.0).norm() < 1e-12);
         assert!(exact.estimate(&Vector3::zeros(), &sigmas(1.0, 1.0)).is_none());
     }
 }

@@ -13,7 +13,8 @@ use crate::estimator::{EstimatorWarning, ScanData, ScanStage, StageContext, Stag
 use crate::matching::merge::merge_close_detections;
 use crate::models::doppler::radar_velocity;
 use crate::models::{
-    direction_covariance, DopplerRow, DopplerVelocity, EgoVelocity, EgoVelocityNoise, PointNoise, TimeShift,
+    direction_covariance, DopplerRow, DopplerVelocity, EgoVelocity, EgoVelocityNoise, PointNoise, SphericalSigmas,
+    TimeShift,
 };
 use eskf::Result;
 use nalgebra::Vector3;
@@ -115,8 +116,7 @@ impl ScanStage for DopplerStage {
             report.set(key, 0.0);
         }
         if self.config.model == DopplerModel::DirectionCalibrated {
-            self.directions.observe(&scan.points);
-            self.directions.observe(&scan.outside_angles);
+            self.directions.observe(&scan.points, &scan.outside_angles);
         }
         scan.points = self.unwrap(ctx, &scan.points, report)?;
         let seed = match estimate_ego_velocity(&scan.points, &self.config.ransac, ctx.scan_index) {
@@ -309,37 +309,54 @@ impl DopplerStage {
         let (blocks, state, gyro) = (ctx.blocks, ctx.filter.state(), ctx.imu_sample.gyro);
         let plain_noise = EgoVelocityNoise { direction_scale: 0.0, unmodelled_attenuation: 0.0, ..*noise };
         let plain = EgoVelocity::from_points_with(state, &blocks.imu, blocks.extrinsics, gyro, inliers, &plain_noise)?;
-        let learnt = self.noise_level.learnt_direction_scale();
-        if let PointNoise::Spherical(sigmas) = self.config.radar.point_noise().with_angles_scaled(learnt.sqrt()) {
-            self.directions.refresh(&sigmas);
-        }
-        let Some(rows) = self.calibrated_rows(inliers, noise, learnt) else { return Ok((plain.measured, plain)) };
+        let (learnt, capped) = (self.noise_level.learnt_direction_scale(), self.noise_level.direction_scale());
+        let (PointNoise::Spherical(_), Some(sigmas)) = (noise.point_noise, self.angle_sigmas(learnt)) else {
+            return Ok((plain.measured, plain));
+        };
+        self.directions.refresh(&sigmas);
+        let Some(mut rows) = self.calibrated_rows(inliers, noise, &sigmas) else { return Ok((plain.measured, plain)) };
         let mut model = EgoVelocity::from_rows(state, &blocks.imu, blocks.extrinsics, gyro, &rows, &plain_noise)?;
-        let capped = self.noise_level.direction_scale();
-        if learnt > capped {
-            if let Some(rows) = self.calibrated_rows(inliers, noise, capped) {
-                let at_cap = EgoVelocity::from_rows(state, &blocks.imu, blocks.extrinsics, gyro, &rows, &plain_noise)?;
-                let beyond = model.measured - at_cap.measured;
+        if let Some(at_cap) = self.angle_sigmas(capped).filter(|_| learnt > capped) {
+            if self.redirect_rows(&mut rows, inliers, &at_cap).is_some() {
+                let fit = EgoVelocity::from_rows(state, &blocks.imu, blocks.extrinsics, gyro, &rows, &plain_noise)?;
+                let beyond = model.measured - fit.measured;
                 model.covariance += beyond * beyond.transpose();
             }
         }
         Ok((plain.measured, model))
     }
 
+    /// The configured angular sigmas with `kappa` times their variance (None without
+    /// spherical point noise).
+    fn angle_sigmas(&self, kappa: f64) -> Option<SphericalSigmas> {
+        match self.config.radar.point_noise().with_angles_scaled(kappa.sqrt()) {
+            PointNoise::Spherical(sigmas) => Some(sigmas),
+            PointNoise::Isotropic { .. } => None,
+        }
+    }
+
     /// The Doppler rows with each point's expected true direction (doppler::direction_prior)
-    /// at `kappa` times the configured angular variance, weighted by the working noise's
-    /// direction covariance. None without spherical point noise.
-    fn calibrated_rows(&self, inliers: &[RadarPoint], noise: &EgoVelocityNoise, kappa: f64) -> Option<Vec<DopplerRow>> {
-        let PointNoise::Spherical(working) = noise.point_noise else { return None };
-        let PointNoise::Spherical(sigmas) = self.config.radar.point_noise().with_angles_scaled(kappa.sqrt()) else {
-            return None;
-        };
+    /// at the angular noise `sigmas`, weighted by the working noise's direction covariance.
+    fn calibrated_rows(
+        &self,
+        inliers: &[RadarPoint],
+        noise: &EgoVelocityNoise,
+        sigmas: &SphericalSigmas,
+    ) -> Option<Vec<DopplerRow>> {
         let rows = inliers.iter().map(|p| {
-            let estimate = self.directions.estimate(&p.position, &sigmas)?;
-            let covariance = direction_covariance(&p.position, &PointNoise::Spherical(working)).ok()?;
-            Some(DopplerRow { direction: estimate.mean, covariance, doppler: p.doppler })
+            let direction = self.directions.estimate(&p.position, sigmas)?;
+            let covariance = direction_covariance(&p.position, &noise.point_noise).ok()?;
+            Some(DopplerRow { direction, covariance, doppler: p.doppler })
         });
         rows.collect()
+    }
+
+    /// The same rows with the expected directions at the angular noise `sigmas`.
+    fn redirect_rows(&self, rows: &mut [DopplerRow], inliers: &[RadarPoint], sigmas: &SphericalSigmas) -> Option<()> {
+        for (row, p) in rows.iter_mut().zip(inliers) {
+            row.direction = self.directions.estimate(&p.position, sigmas)?;
+        }
+        Some(())
     }
 
     /// The velocity changed in a way the IMU model missed: widen its covariance by the
