@@ -55,7 +55,7 @@ impl RunError {
     }
 }
 
-fn initial_state(records: &[Record], start: Start, filter_noise: &ImuNoise) -> Result<(ImuInit, ImuSample), RunError> {
+fn initial_state(records: &[Record], start: Start, filter_noise: &ImuNoise) -> Result<RestStart, RunError> {
     let imu: Vec<ImuSample> =
         records.iter().filter_map(|r| if let Record::Imu(s) = r { Some(*s) } else { None }).collect();
     let Some(first) = imu.first().copied() else {
@@ -70,23 +70,32 @@ fn initial_state(records: &[Record], start: Start, filter_noise: &ImuNoise) -> R
                 b_a: Default::default(),
                 b_g: Default::default(),
             };
-            Ok((init_from_state(first.t, state, &InitSigmas::default()), first))
+            Ok(RestStart { init: init_from_state(first.t, state, &InitSigmas::default()), first, rest: Vec::new() })
         }
         Start::Rest { reference } => Ok(start_from_rest(&imu, filter_noise, reference)?),
     }
 }
 
+/// A start from rest: the filter's initial state, the IMU sample it starts at (the rest's
+/// last) and the rest's samples (for `RioEstimator::started_at_rest`; empty for a start
+/// from a given pose).
+#[derive(Clone, Debug)]
+pub struct RestStart {
+    pub init: ImuInit,
+    pub first: ImuSample,
+    pub rest: Vec<ImuSample>,
+}
+
 /// The filter's start from the rest at the beginning of `imu` (the first [`REST_SEARCH_S`]
-/// of it searched): roll, pitch and the biases from the rest, and the IMU sample the filter
-/// starts at (the rest's last). The start defines the world frame
-/// (sensors::imu::define_world_frame): at the reference's position and yaw when there is
-/// one, else at the origin with zero yaw; either way with no gauge uncertainty, so a run
-/// with a reference is the run without one moved to the reference's pose.
+/// of it searched): roll, pitch and the biases from the rest. The start defines the world
+/// frame (sensors::imu::define_world_frame): at the reference's position and yaw when
+/// there is one, else at the origin with zero yaw; either way with no gauge uncertainty, so
+/// a run with a reference is the run without one moved to the reference's pose.
 pub fn start_from_rest(
     imu: &[ImuSample],
     filter_noise: &ImuNoise,
     reference: Option<StampedPose>,
-) -> Result<(ImuInit, ImuSample), sensors::imu::InitError> {
+) -> Result<RestStart, sensors::imu::InitError> {
     let first = imu.first().map_or(Time(0), |s| s.t);
     let window: Vec<ImuSample> =
         imu.iter().take_while(|s| s.t.seconds_since(first) <= REST_SEARCH_S).copied().collect();
@@ -94,7 +103,7 @@ pub fn start_from_rest(
     let (mut init, period) = init_from_rest(&window, filter_noise, &RestInitConfig::default())?;
     let (position, yaw) = reference.map_or((Vector3::zeros(), 0.0), |r| (r.position, r.orientation.euler_angles().2));
     define_world_frame(&mut init, position, yaw);
-    Ok((init, window[period.last]))
+    Ok(RestStart { init, first: window[period.last], rest: window[period.first..=period.last].to_vec() })
 }
 
 /// The poses and pose covariances of the estimator's output, aligned index by index (what
@@ -165,10 +174,11 @@ pub fn run_with_hooks(
     on_estimate: &mut dyn FnMut(&Estimate),
 ) -> Result<RunOutput, RunError> {
     let began = Instant::now();
-    let (init, first_imu) = initial_state(records, start, &config.imu)?;
+    let RestStart { init, first: first_imu, rest } = initial_state(records, start, &config.imu)?;
     // The same streaming interface a flight stack uses (rio::online); with the default
     // `[online] max_scan_delay_s = 0` its output is the filter's own state.
     let mut est = OnlineEstimator::new(config.clone(), &init, first_imu, extrinsics)?;
+    est.filter_mut().started_at_rest(&rest);
     let mut out = RunOutput {
         estimates: Vec::new(),
         scans: Vec::new(),

@@ -51,7 +51,8 @@ impl Observer {
         let first = ImuSample { t: init.t, ..rest[period.last] };
         let mut config = config.clone();
         config.online.max_scan_delay_s = max_scan_delay_s;
-        let core = OnlineEstimator::new(config, &init, first, extrinsics)?;
+        let mut core = OnlineEstimator::new(config, &init, first, extrinsics)?;
+        core.filter_mut().started_at_rest(&rest[period.first..=period.last]);
         Ok(Observer { core, start: init.t, too_late: 0, scans_fused: 0 })
     }
 

@@ -10,7 +10,7 @@ use super::event::{HostClock, InputWarning, LiveEvent};
 use super::status::{Phase, Status, Window};
 use eskf::Time;
 use rio::{OnlineEstimator, RioConfig};
-use rio_batch::run::{start_from_rest, RunOutput, REST_SEARCH_S};
+use rio_batch::run::{start_from_rest, RestStart, RunOutput, REST_SEARCH_S};
 use rio_mavlink::clock::AutopilotClock;
 use rio_mavlink::udp::PacketSink;
 use rio_mavlink::Bridge;
@@ -253,8 +253,9 @@ fn try_start(
         return Ok(None);
     }
     match start_from_rest(imu, &config.estimator.imu, None) {
-        Ok((init, first)) => {
+        Ok(RestStart { init, first, rest }) => {
             let mut est = OnlineEstimator::new(config.estimator.clone(), &init, first, &config.extrinsics)?;
+            est.filter_mut().started_at_rest(&rest);
             for s in imu.iter().filter(|s| s.t > first.t) {
                 est.push_imu(*s)?;
             }

@@ -123,6 +123,14 @@ impl RioEstimator {
         Ok(())
     }
 
+    /// The filter starts from a rest whose IMU samples are `rest` (the initialisation's):
+    /// the stages that detect rest take it as seen (stages::zero_velocity).
+    pub fn started_at_rest(&mut self, rest: &[ImuSample]) {
+        for stage in &mut self.scan_stages {
+            stage.started_at_rest(rest);
+        }
+    }
+
     /// Registers a stage fed by its own sensor; push its samples with the handle.
     pub fn add_sensor_stage<S: SensorStage>(&mut self, mut stage: S) -> Result<SensorHandle<S>> {
         stage.attach(&mut self.filter, &self.blocks)?;

@@ -136,6 +136,10 @@ pub trait ScanStage: StageBase + Send + Sync {
     fn finish(&mut self, _ctx: &mut StageContext, _scan: &mut ScanData, _report: &mut StageReport) -> Result<()> {
         Ok(())
     }
+
+    /// The filter starts from a rest whose IMU samples are `rest` (the initialisation's):
+    /// a stage that detects rest may take it as already seen.
+    fn started_at_rest(&mut self, _rest: &[ImuSample]) {}
 }
 
 /// What the estimator needs of every scan stage besides its work: implemented for every

@@ -30,6 +30,7 @@ pub use stillness::ImuStillness;
 
 use crate::estimator::{ScanData, ScanStage, StageContext, StageReport};
 use eskf::Result;
+use sensors::ImuSample;
 use serde::{Deserialize, Serialize};
 
 /// `k` of the stillness test's `floor + k σ`: a window mean within 3σ of the common mean is
@@ -55,7 +56,8 @@ pub struct ZeroVelocityConfig {
     pub gate_probability: f64,
     /// Radar-rest scans in a row whose IMU windows must agree. Default 15 (1 s at 15 Hz):
     /// a vehicle on the ground rests for seconds, while the slow ends of a gentle
-    /// take-off or landing pass both tests for a fraction of one.
+    /// take-off or landing pass both tests for a fraction of one. The rest the filter
+    /// started from counts as them (ImuStillness::continue_rest).
     pub still_scans: usize,
     /// Smallest shift of the mean specific force that is motion, m/s². Default 0.02.
     pub accel_shift_floor_m_s2: f64,
@@ -122,7 +124,7 @@ impl ScanStage for ZeroVelocityStage {
         let rest = if radar_rest {
             self.stillness.observe(ctx.recent_imu)
         } else {
-            self.stillness.reset();
+            self.stillness.radar_moving(ctx.recent_imu);
             false
         };
         report.set("at_rest", f64::from(u8::from(rest)));
@@ -134,6 +136,13 @@ impl ScanStage for ZeroVelocityStage {
             self.update_angular_rate(ctx, report)?;
         }
         Ok(())
+    }
+
+    /// The rest the filter started from counts as the `still_scans` the IMU test needs: the
+    /// scans after the start that still agree with it are at rest at once, so a short rest
+    /// before take-off still refines the velocity and the gyro bias.
+    fn started_at_rest(&mut self, rest: &[ImuSample]) {
+        self.stillness.continue_rest(rest);
     }
 }
 

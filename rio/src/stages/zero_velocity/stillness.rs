@@ -9,6 +9,11 @@
 //! when the latest `windows` windows all agree with their common mean within
 //! `floor + k σ` per axis (the sensors' rest detector uses the same test on its
 //! sub-windows; docs/imu.md, "Rest detection").
+//!
+//! A filter started from a rest ([`ImuStillness::continue_rest`]) has already seen the IMU
+//! still: until the first window that departs from that rest's means, every window that
+//! agrees with them is still at once, so the end of the start's rest is not lost to the
+//! `windows` the test otherwise needs.
 
 use nalgebra::Vector3;
 use sensors::ImuSample;
@@ -21,6 +26,7 @@ struct WindowMeans {
     gyro: Vector3<f64>,
     accel_sigma: Vector3<f64>,
     gyro_sigma: Vector3<f64>,
+    samples: usize,
 }
 
 impl WindowMeans {
@@ -40,6 +46,7 @@ impl WindowMeans {
             gyro_sigma: sigma(&|s| s.gyro, &gyro),
             accel,
             gyro,
+            samples: n,
         })
     }
 }
@@ -54,49 +61,101 @@ pub struct ImuStillness {
     /// k of `floor + k σ`.
     sigma_factor: f64,
     recent: VecDeque<WindowMeans>,
+    /// The means of the rest the filter started from, while the IMU stays in it.
+    start_rest: Option<WindowMeans>,
 }
 
 impl ImuStillness {
     pub fn new(windows: usize, accel_floor: f64, gyro_floor: f64, sigma_factor: f64) -> Self {
-        ImuStillness { windows: windows.max(1), accel_floor, gyro_floor, sigma_factor, recent: VecDeque::new() }
+        ImuStillness {
+            windows: windows.max(1),
+            accel_floor,
+            gyro_floor,
+            sigma_factor,
+            recent: VecDeque::new(),
+            start_rest: None,
+        }
     }
 
     /// Adds the window of one scan at which the radar says rest; true when the latest
     /// `windows` such windows in a row agree.
     pub fn observe(&mut self, samples: &[ImuSample]) -> bool {
         let Some(w) = WindowMeans::of(samples) else {
-            self.reset();
+            self.recent.clear(); // Too few samples to tell; the start's rest stands.
             return false;
         };
         self.recent.push_back(w);
         while self.recent.len() > self.windows {
             self.recent.pop_front();
         }
+        if let Some(rest) = self.start_rest {
+            if self.matches(&w, &rest) {
+                return true;
+            }
+            self.start_rest = None;
+        }
         self.recent.len() == self.windows && self.agree()
     }
 
-    /// The latest window's mean angular rate and the σ of that mean from the window's own
-    /// scatter, rad/s, per axis (None before a window).
-    pub fn latest_gyro(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
-        self.recent.back().map(|w| (w.gyro, w.gyro_sigma))
+    /// The filter starts from a rest whose IMU samples are `rest`: windows that agree
+    /// with its means are still without waiting for `windows` of them (None of fewer
+    /// than two samples).
+    pub fn continue_rest(&mut self, rest: &[ImuSample]) {
+        self.start_rest = WindowMeans::of(rest);
     }
 
-    /// A scan at which the radar says motion breaks the run.
+    /// The latest window's mean angular rate and the σ of that mean, rad/s, per axis (None
+    /// before a window): from the start's rest's scatter while the IMU is in it, else from
+    /// the window's own.
+    pub fn latest_gyro(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        self.recent.back().map(|w| match &self.start_rest {
+            Some(rest) => (w.gyro, rest.gyro_sigma * (rest.samples as f64 / w.samples as f64).sqrt()),
+            None => (w.gyro, w.gyro_sigma),
+        })
+    }
+
+    /// A scan at which the radar says motion breaks the run. The start's rest survives it
+    /// while the scan's IMU window `samples` still agrees with that rest: the radar's test
+    /// fails on about one still scan in a hundred by design, and at the first scans, before
+    /// the Doppler noise is learnt, on a noisier radar than configured.
+    pub fn radar_moving(&mut self, samples: &[ImuSample]) {
+        self.recent.clear();
+        let departed = match (self.start_rest, WindowMeans::of(samples)) {
+            (Some(rest), Some(w)) => !self.matches(&w, &rest),
+            _ => false, // No rest to leave, or too few samples to tell.
+        };
+        if departed {
+            self.start_rest = None;
+        }
+    }
+
+    /// Forgets the windows and the start's rest.
     pub fn reset(&mut self) {
         self.recent.clear();
+        self.start_rest = None;
+    }
+
+    /// `w` within `floor + k σ` of the start's rest per axis: σ of the difference of the
+    /// two means from the rest's scatter (a window of a few samples measures its own badly).
+    fn matches(&self, w: &WindowMeans, rest: &WindowMeans) -> bool {
+        let scale = (rest.samples as f64 * (1.0 / w.samples as f64 + 1.0 / rest.samples as f64)).sqrt();
+        self.within(&w.accel, &rest.accel, &(rest.accel_sigma * scale), self.accel_floor)
+            && self.within(&w.gyro, &rest.gyro, &(rest.gyro_sigma * scale), self.gyro_floor)
     }
 
     fn agree(&self) -> bool {
         let n = self.recent.len() as f64;
         let accel = self.recent.iter().map(|w| w.accel).sum::<Vector3<f64>>() / n;
         let gyro = self.recent.iter().map(|w| w.gyro).sum::<Vector3<f64>>() / n;
-        let within = |x: &Vector3<f64>, m: &Vector3<f64>, s: &Vector3<f64>, floor: f64| {
-            (0..3).all(|k| (x[k] - m[k]).abs() <= floor + self.sigma_factor * s[k])
-        };
         self.recent.iter().all(|w| {
-            within(&w.accel, &accel, &w.accel_sigma, self.accel_floor)
-                && within(&w.gyro, &gyro, &w.gyro_sigma, self.gyro_floor)
+            self.within(&w.accel, &accel, &w.accel_sigma, self.accel_floor)
+                && self.within(&w.gyro, &gyro, &w.gyro_sigma, self.gyro_floor)
         })
+    }
+
+    /// `|x − m| ≤ floor + k σ` on every axis.
+    fn within(&self, x: &Vector3<f64>, m: &Vector3<f64>, sigma: &Vector3<f64>, floor: f64) -> bool {
+        (0..3).all(|k| (x[k] - m[k]).abs() <= floor + self.sigma_factor * sigma[k])
     }
 }
 
@@ -132,5 +191,48 @@ mod tests {
         assert!(!still.observe(&window(3.0, |_| g)));
         let (gyro, sigma) = still.latest_gyro().unwrap();
         assert_eq!((gyro, sigma), (Vector3::zeros(), Vector3::zeros()));
+    }
+
+    #[test]
+    fn the_start_rest_is_still_at_once_until_the_imu_leaves_it() {
+        let g = Vector3::new(0.0, 0.0, 9.81);
+        let mut still = ImuStillness::new(5, 0.02, 0.002, 3.0);
+        // 2 s of rest before the start: 20 windows of its scatter.
+        let rest: Vec<ImuSample> = (0..20).flat_map(|k| window(-2.0 + k as f64 * 0.1, |_| g)).collect();
+        still.continue_rest(&rest);
+        assert!(still.observe(&window(0.0, |_| g)), "the first window after the start is still");
+        // The radar's test failing once (its noise not yet learnt) leaves the rest standing.
+        still.radar_moving(&window(0.1, |_| g));
+        assert!(still.observe(&window(0.2, |_| g)));
+        // The gyro σ of a window is the rest's scatter over the window's samples, not what
+        // two equal readings say of themselves (0).
+        let mut noisy = ImuStillness::new(5, 0.02, 0.002, 3.0);
+        let wiggle = |k: usize| Vector3::repeat(if k.is_multiple_of(2) { 0.01 } else { -0.01 });
+        let rest_g: Vec<ImuSample> =
+            rest.iter().enumerate().map(|(k, s)| ImuSample { gyro: wiggle(k), ..*s }).collect();
+        noisy.continue_rest(&rest_g);
+        assert!(noisy.observe(&window(0.0, |_| g)[..2]));
+        let sigma = noisy.latest_gyro().unwrap().1;
+        assert!((sigma.x - 0.01 / 2f64.sqrt()).abs() < 1e-4, "{sigma:?}");
+        // A window 0.1 m/s² off the rest's mean ends it: from then on `windows` are needed.
+        assert!(!still.observe(&window(0.3, |_| g + Vector3::z() * 0.1)));
+        let verdicts: Vec<bool> = (4..10).map(|k| still.observe(&window(k as f64 * 0.1, |_| g))).collect();
+        assert_eq!(verdicts, [false, false, false, false, true, true]);
+    }
+
+    #[test]
+    fn a_radar_motion_with_the_imu_off_its_rest_ends_the_start_rest() {
+        let g = Vector3::new(0.0, 0.0, 9.81);
+        let mut still = ImuStillness::new(5, 0.02, 0.002, 3.0);
+        let rest: Vec<ImuSample> = (0..20).flat_map(|k| window(-2.0 + k as f64 * 0.1, |_| g)).collect();
+        still.continue_rest(&rest);
+        still.radar_moving(&window(0.0, |_| g + Vector3::x() * 0.1));
+        assert!(!still.observe(&window(0.1, |_| g)));
+        // Too few samples to tell neither starts nor ends anything.
+        let mut still = ImuStillness::new(5, 0.02, 0.002, 3.0);
+        still.continue_rest(&rest);
+        still.radar_moving(&window(0.0, |_| g)[..1]);
+        assert!(!still.observe(&window(0.05, |_| g)[..1]));
+        assert!(still.observe(&window(0.1, |_| g)));
     }
 }
