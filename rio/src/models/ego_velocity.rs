@@ -5,7 +5,7 @@
 use super::doppler::{radar_velocity, DopplerPoint, RadarVelocity};
 use super::{check_sigma, PointNoise, RadarExtrinsics, DEFAULT_GATE_PROBABILITY};
 use eskf::{BlockId, FilterError, Gating, Linearization, MeasurementModel, Result, So3, State};
-use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use nalgebra::{Matrix3, Matrix6, SymmetricEigen, Vector3};
 use sensors::imu::ImuBlocks;
 use sensors::RadarPoint;
 
@@ -50,7 +50,8 @@ pub struct EgoVelocity {
     /// The scan's least-squares radar velocity `z`, radar frame, m/s (attenuated).
     pub measured: Vector3<f64>,
     /// Its covariance `R = max(1, s²) Λ⁻¹ + u² (A v̂_R)(A v̂_R)ᵀ`, `u` the unmodelled share of
-    /// the attenuation ([`EgoVelocityNoise::unmodelled_attenuation`]).
+    /// the attenuation ([`EgoVelocityNoise::unmodelled_attenuation`]); the Doppler stage adds
+    /// [`EgoVelocity::second_order_noise`].
     pub covariance: Matrix3<f64>,
     /// `s²`: the scan's weighted residual variance over what its noise model predicts.
     pub scatter: f64,
@@ -246,6 +247,28 @@ impl EgoVelocity {
         }
         let covariance = filter.prediction_covariance(&lin)?;
         Ok((v.value, Matrix3::from_fn(|i, j| covariance[(i, j)])))
+    }
+
+    /// The covariance the prediction's second-order terms in the extrinsic rotation add
+    /// under the filter's covariance ([`super::second_order`]): `(I − A) C₂ (I − A)ᵀ`. Add
+    /// it to the measurement's covariance where the calibration may be far off.
+    pub fn second_order_noise(&self, filter: &mut eskf::Filter) -> Result<Matrix3<f64>> {
+        let state = filter.state();
+        let v =
+            RadarVelocity::at(state, self.velocity, self.orientation, self.gyro_bias, &self.extrinsics, &self.gyro)?;
+        let mut lin = Linearization::new(6);
+        lin.set_jacobian(self.extrinsics.rotation, 0, &Matrix3::identity());
+        lin.set_jacobian(self.velocity, 3, &v.d_velocity);
+        lin.set_jacobian(self.orientation, 3, &v.d_orientation);
+        lin.set_jacobian(self.gyro_bias, 3, &v.d_gyro_bias);
+        lin.set_jacobian(self.extrinsics.translation, 3, &v.d_translation);
+        if let Some(shift) = &self.time_offset {
+            lin.set_jacobian(shift.block, 3, &shift.rate);
+        }
+        let joint = filter.prediction_covariance(&lin)?;
+        let joint = Matrix6::from_fn(|i, j| joint[(i, j)]);
+        let kept = Matrix3::identity() - self.attenuation;
+        Ok(kept * super::second_order::rotated_vector_covariance(&v.value, &joint) * kept.transpose())
     }
 
     /// The scan's radar velocity with the attenuation undone, `(I − A)⁻¹ z` (unbiased to

@@ -21,6 +21,7 @@ pub mod extrinsics;
 pub mod landmark_distance;
 pub mod landmark_init;
 pub mod radar_geometry;
+pub mod second_order;
 pub mod trail_distance;
 
 pub use doppler::{DopplerPoint, DopplerVelocity};

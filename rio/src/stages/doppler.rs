@@ -271,6 +271,10 @@ impl DopplerStage {
             }
         };
         model.time_offset = time_shift(ctx)?;
+        // A calibration far off makes the Jacobian as uncertain as the velocity it is built
+        // from; a known one adds nothing (models::second_order).
+        let second_order = model.second_order_noise(ctx.filter)?;
+        model.covariance += second_order;
         // Every static scene teaches the noise level, whether or not the filter agrees with
         // it: learning only from accepted scans would keep the scans whose attenuation the
         // current level under-models out.
