@@ -46,8 +46,9 @@ fn converges_from_40_cm_and_20_degrees_off(noise: EstimatorNoise) {
 }
 
 #[test]
-#[ignore = "fails on the defaults: seed 2 ends 5.97 deg off (seeds 1-2: 1.8, 2.1 cm; 0.83, 5.97 deg; \
-            4.25 deg before the radar noise was learnt); the bound is kept until the estimator meets it"]
+#[ignore = "fails on the defaults: seed 2 ends 4.50 deg off (seeds 1-2: 1.7, 2.2 cm; 0.48, 4.50 deg; \
+            5.97 deg before the second-order noise of the calibration, docs/rio-models.md); the \
+            bound is kept until the estimator meets it"]
 fn extrinsics_converge_from_40_cm_and_20_degrees_off_on_the_defaults() {
     // As `rio run` does for the built-in flight: RioConfig::default(), told the radar's
     // Doppler limit.
