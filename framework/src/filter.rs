@@ -596,8 +596,7 @@ impl Filter {
     /// Standard deviations of one block's error.
     pub fn sigmas(&self, id: impl Into<AnyBlockId>) -> Result<Vec<f64>> {
         let r = self.state.error_range(id)?;
-        let d = self.cov.diagonal();
-        Ok(r.map(|i| d[i].max(0.0).sqrt()).collect())
+        Ok(r.map(|i| self.cov.variance(i).max(0.0).sqrt()).collect())
     }
 }
 

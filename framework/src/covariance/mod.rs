@@ -66,6 +66,11 @@ impl Covariance {
         (0..self.dim()).map(|i| self.p[(i, i)]).collect()
     }
 
+    /// One diagonal entry, `P[i, i]`. Valid without a flush, as [`Covariance::diagonal`].
+    pub fn variance(&self, i: usize) -> f64 {
+        self.p[(i, i)]
+    }
+
     /// The sub-matrix `P[rows, cols]` for index lists. Reads only what is up to date,
     /// flushing when the request needs deferred cross terms.
     pub fn select(&mut self, rows: &[usize], cols: &[usize]) -> Mat<f64> {

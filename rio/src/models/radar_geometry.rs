@@ -117,7 +117,8 @@ impl RadarGeometry {
     /// The covariance of a predicted point, `J P Jᵀ` over the blocks it depends on that
     /// the filter estimates (cross terms included).
     pub fn covariance(&self, filter: &mut eskf::Filter, predicted: &RadarFramePoint) -> Result<Matrix3<f64>> {
-        let blocks: Vec<AnyBlockId> = predicted.blocks().into_iter().filter(|b| filter.sigmas(*b).is_ok()).collect();
+        let blocks: Vec<AnyBlockId> =
+            predicted.blocks().into_iter().filter(|b| matches!(filter.state().range(*b), Ok(Some(_)))).collect();
         let p_sub = filter.covariance_of(&blocks)?;
         let jac: Vec<Matrix3<f64>> = blocks.iter().map(|b| predicted.jacobian(*b)).collect();
         let mut cov = Matrix3::zeros();
