@@ -20,7 +20,9 @@ pub use validate::InvalidSetting;
 #[serde(default, deny_unknown_fields)]
 pub struct RioConfig {
     /// IMU noise densities and bias random walks. The default is [`drone_imu_noise`]:
-    /// a flight controller's MEMS IMU with propeller vibration.
+    /// a flight controller's MEMS IMU with propeller vibration; a key left out of `[imu]`
+    /// keeps its value there (not `ImuNoise::default()`, the datasheet's, ten times lower).
+    #[serde(deserialize_with = "imu_over_drone_defaults")]
     pub imu: ImuNoise,
     pub radar: RadarNoiseConfig,
     pub preprocess: PointFilterConfig,
@@ -92,6 +94,26 @@ pub fn drone_imu_noise() -> ImuNoise {
         accel_bias_random_walk: 1e-3,
         gyro_bias_random_walk: 1e-4,
     }
+}
+
+/// An `[imu]` table over [`drone_imu_noise`]: the keys it sets, the rest from there.
+fn imu_over_drone_defaults<'de, D: serde::Deserializer<'de>>(d: D) -> Result<ImuNoise, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Given {
+        accel_noise_density: Option<f64>,
+        gyro_noise_density: Option<f64>,
+        accel_bias_random_walk: Option<f64>,
+        gyro_bias_random_walk: Option<f64>,
+    }
+    let given = Given::deserialize(d)?;
+    let base = drone_imu_noise();
+    Ok(ImuNoise {
+        accel_noise_density: given.accel_noise_density.unwrap_or(base.accel_noise_density),
+        gyro_noise_density: given.gyro_noise_density.unwrap_or(base.gyro_noise_density),
+        accel_bias_random_walk: given.accel_bias_random_walk.unwrap_or(base.accel_bias_random_walk),
+        gyro_bias_random_walk: given.gyro_bias_random_walk.unwrap_or(base.gyro_bias_random_walk),
+    })
 }
 
 impl RioConfig {
@@ -468,6 +490,15 @@ mod renamed_tests {
         let names: Vec<String> = renamed.iter().map(|k| k.to_string()).collect();
         assert_eq!(renamed.len(), 4, "{names:?}");
         assert!(names[0].contains("`trails.gate_probability` is now `association.gate_probability`"), "{names:?}");
+    }
+
+    #[test]
+    fn an_imu_key_left_out_keeps_the_drone_default() {
+        let (config, _) = RioConfig::from_toml("[imu]\naccel_noise_density = 0.05\n").unwrap();
+        let drone = drone_imu_noise();
+        assert_eq!(config.imu, ImuNoise { accel_noise_density: 0.05, ..drone });
+        let err = RioConfig::from_toml("[imu]\naccel_noise = 0.05\n").unwrap_err().to_string();
+        assert!(err.contains("accel_noise"), "{err}");
     }
 
     #[test]

@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 /// as flown in the paper), taken a few times above the datasheet values, as is
 /// usual, to absorb vibration and unmodelled errors.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ImuNoise {
     /// Accelerometer white noise, m/s^2/sqrt(Hz) (= m/s/sqrt(s): velocity random walk).
     pub accel_noise_density: f64,
