@@ -20,11 +20,24 @@ pub struct UncertainPoint {
 /// The squared Mahalanobis distance of two uncertain points, or infinity if their
 /// summed covariance is singular.
 pub fn mahalanobis2(a: &UncertainPoint, b: &UncertainPoint) -> f64 {
-    let d = a.point - b.point;
-    match (a.covariance + b.covariance).cholesky() {
-        Some(c) => d.dot(&c.solve(&d)),
-        None => f64::INFINITY,
-    }
+    inverse_quadratic_form(&(a.covariance + b.covariance), &(a.point - b.point)).unwrap_or(f64::INFINITY)
+}
+
+/// `dᵀ C⁻¹ d` through the Cholesky factor `C = L Lᵀ` (`|L⁻¹ d|²`), unrolled for 3 × 3:
+/// association scores every nearby pair of every scan with it, and the general
+/// factorisation costs several times more. None unless `C` is positive definite (the
+/// lower triangle is read).
+pub fn inverse_quadratic_form(c: &Matrix3<f64>, d: &Vector3<f64>) -> Option<f64> {
+    let positive_sqrt = |x: f64| (x > 0.0).then(|| x.sqrt());
+    let l00 = positive_sqrt(c[(0, 0)])?;
+    let (l10, l20) = (c[(1, 0)] / l00, c[(2, 0)] / l00);
+    let l11 = positive_sqrt(c[(1, 1)] - l10 * l10)?;
+    let l21 = (c[(2, 1)] - l20 * l10) / l11;
+    let l22 = positive_sqrt(c[(2, 2)] - l20 * l20 - l21 * l21)?;
+    let y0 = d[0] / l00;
+    let y1 = (d[1] - l10 * y0) / l11;
+    let y2 = (d[2] - l20 * y0 - l21 * y1) / l22;
+    Some(y0 * y0 + y1 * y1 + y2 * y2)
 }
 
 /// What [`associate`] found.
@@ -172,6 +185,27 @@ mod tests {
 
     fn up(x: f64, y: f64, sigma: f64) -> UncertainPoint {
         UncertainPoint { point: Vector3::new(x, y, 0.0), covariance: Matrix3::identity() * sigma * sigma }
+    }
+
+    #[test]
+    fn the_unrolled_quadratic_form_is_the_general_one() {
+        let mut state = 11u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..1000 {
+            let a = Matrix3::from_fn(|_, _| next());
+            let c = a * a.transpose() + Matrix3::identity() * 1e-3;
+            let d = Vector3::from_fn(|_, _| next());
+            let general = d.dot(&c.cholesky().unwrap().solve(&d));
+            let unrolled = inverse_quadratic_form(&c, &d).unwrap();
+            assert!((unrolled - general).abs() <= 1e-9 * general.max(1.0), "{unrolled} vs {general}");
+        }
+        let singular = Matrix3::new(1.0, 1.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        assert_eq!(inverse_quadratic_form(&singular, &Vector3::x()), None);
+        assert_eq!(inverse_quadratic_form(&(Matrix3::identity() * f64::NAN), &Vector3::x()), None);
+        assert_eq!(inverse_quadratic_form(&-Matrix3::identity(), &Vector3::x()), None);
     }
 
     #[test]

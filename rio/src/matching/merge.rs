@@ -14,6 +14,7 @@
 //! single linkage would. A merged detection is its members' mean position and Doppler,
 //! with their highest intensity.
 
+use super::associate::inverse_quadratic_form;
 use super::cells::Cells;
 use crate::models::PointNoise;
 use eskf::Result;
@@ -37,7 +38,7 @@ pub fn merge_close_detections(points: &[RadarPoint], noise: &PointNoise, within:
         let d = points[i].position - points[leader].position;
         let c = covariances[i] + covariances[leader];
         // dᵀ C⁻¹ d ≥ |d|² / tr C: most pairs are settled without a factorisation.
-        d.norm_squared() < within * c.trace() && c.cholesky().is_some_and(|c| d.dot(&c.solve(&d)) < within)
+        d.norm_squared() < within * c.trace() && inverse_quadratic_form(&c, &d).is_some_and(|q| q < within)
     };
     let mut clusters: Vec<Vec<usize>> = Vec::new();
     let mut leaders = Leaders::new(points.len(), within, &covariances);
