@@ -97,7 +97,11 @@ impl ScanResiduals {
     /// The residuals of the static `points` about the predicted radar velocity `velocity`
     /// (radar frame) whose covariance is `covariance`, with the direction terms at the
     /// `configured` detection noise and `r²` over `kept_variance`. Points without a
-    /// direction are skipped; None below 4 points.
+    /// direction are skipped; None below 4 points, and None when every Doppler is exactly
+    /// zero: a radar that reports Doppler bins (the TI mmWave demo does) reports exactly
+    /// zero at rest, and the quantisation that is its noise when moving is not there to
+    /// be measured (on the TI recording the Doppler σ then fit to 0, and its share of the
+    /// residuals read as 2.3 times the configured angular noise).
     pub fn about_prediction(
         points: &[RadarPoint],
         velocity: &Vector3<f64>,
@@ -105,6 +109,9 @@ impl ScanResiduals {
         configured: &PointNoise,
         kept_variance: f64,
     ) -> Option<Self> {
+        if points.iter().all(|p| p.doppler == 0.0) {
+            return None;
+        }
         let residuals: Vec<PointResidual> = points
             .iter()
             .filter_map(|p| {
@@ -346,6 +353,10 @@ mod tests {
         assert!((across.r2 - 0.01 / 0.5).abs() < 1e-12 && (across.known - 2e-4).abs() < 1e-15);
         assert!((across.c - 0.25 * (0.05f64 / 3.0).powi(2)).abs() < 1e-12, "{}", across.c);
         assert!(ScanResiduals::about_prediction(&points[..3], &v, &covariance, &noise, 1.0).is_none());
+        let binned_at_rest: Vec<RadarPoint> = points.iter().map(|p| RadarPoint { doppler: 0.0, ..*p }).collect();
+        assert!(ScanResiduals::about_prediction(&binned_at_rest, &Vector3::zeros(), &covariance, &noise, 1.0).is_none());
+        let one_bin_off = [&binned_at_rest[..3], &points[3..]].concat();
+        assert!(ScanResiduals::about_prediction(&one_bin_off, &Vector3::zeros(), &covariance, &noise, 1.0).is_some());
     }
 
     #[test]
