@@ -50,12 +50,13 @@ const PRIOR_SPEED: f64 = 0.5;
 /// Largest `κ` the attenuation models: angular noise twice the configured one. Beyond it
 /// the first-order attenuation no longer holds (`A` reaches about 0.5 along the narrow
 /// axis of a ±15° field of view, and 1 at three times the noise, where the scan no longer
-/// measures that axis at all), and residuals that large are as likely timing or vibration
-/// as direction noise: on the real TI recording, whose scan stamps are tens of
-/// milliseconds off (docs/rio-models.md, "Radar time offset"), a cap of 16 let the height
-/// drift 0.77 m from the barometer's (0.34 m at this cap). What is learnt beyond the cap
-/// is not dropped: [`DopplerNoiseLevel::unmodelled_direction_share`] puts it into the
-/// Doppler update's covariance.
+/// measures that axis at all), and a relative error of `κ` moves the prediction along that
+/// axis by `A/(1 − A)` times as much: with the cap at 9 the simulated mission at 3× the
+/// noise drifts 1.3 % instead of 3.5 %, but at 2× 0.96 % instead of 0.86 %, its
+/// calibration 2.1° off instead of 1.5° (docs/rio-models.md, "Radar noise from the data").
+/// What is learnt beyond the cap is not dropped:
+/// [`DopplerNoiseLevel::unmodelled_direction_share`] puts it into the Doppler update's
+/// covariance.
 pub const MAX_DIRECTION_SCALE: f64 = 4.0;
 
 /// Largest `κ` the fit reports (angular noise ten times the configured): a bound for
