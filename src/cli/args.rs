@@ -343,7 +343,9 @@ pub struct RosArgs {
     pub trigger_frame: TriggerFrameArg,
 
     /// Added to the trigger's stamp to time a scan, ms: e.g. half the radar's chirp frame
-    /// length to time it at the middle of its frame.
+    /// length to time it at the middle of its frame. Without it (0), a trigger-timed
+    /// recording has its radar time offset estimated instead (`[time_offset]
+    /// estimate_when_trigger_timed`, docs/rio.md).
     #[arg(long, value_name = "MS", default_value_t = 0.0, allow_negative_numbers = true, value_parser = parse_frame_offset)]
     pub radar_frame_offset_ms: f64,
 

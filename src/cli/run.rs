@@ -35,6 +35,8 @@ struct Input {
     source: String,
     prepare: (&'static str, f64),
     read_warnings: Vec<String>,
+    /// The radar scans are timed by a hardware trigger (the start of their frame).
+    trigger_timed: bool,
     /// The simulator's settings, where the data is simulated here.
     sim: Option<SimConfig>,
 }
@@ -64,6 +66,13 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
         None => {}
     }
     let estimator_noise = estimator_noise_line(input.sim.as_ref().map(|_| noise), args.config.as_deref());
+    let time_offset = if config.time_offset.estimate {
+        Some("estimated")
+    } else if input.trigger_timed && config.time_offset.trigger_timed(args.ros.radar_frame_offset_ms != 0.0) {
+        Some("estimated: the scans are timed by a trigger, the start of their frame")
+    } else {
+        None
+    };
     let imu_samples = input.records.iter().filter(|r| matches!(r, Record::Imu(_))).count();
     let scans = input.records.iter().filter(|r| matches!(r, Record::Radar(_))).count();
     if imu_samples == 0 {
@@ -121,6 +130,7 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
         initial_extrinsics: input.initial_extrinsics,
         prepare: input.prepare,
         read_warnings: input.read_warnings,
+        time_offset,
         estimator_noise,
         radar: &config.radar,
         out: &out,
@@ -233,6 +243,7 @@ fn simulated(args: &RunArgs) -> CliResult<Input> {
         source: format!("simulated mission (seed {})", sim_config.seed),
         prepare: ("simulation", prepare_s),
         read_warnings: Vec::new(),
+        trigger_timed: false,
         sim: Some(sim_config),
     })
 }
@@ -320,6 +331,7 @@ fn recording(path: &Path, args: &RunArgs) -> CliResult<Input> {
         source: path.display().to_string(),
         prepare: ("reading", prepare_s),
         read_warnings: reader.report().warnings.iter().map(|w| format!("{w:?}")).collect(),
+        trigger_timed: reader.report().scans_trigger_timed > 0,
         sim,
     })
 }

@@ -24,6 +24,8 @@ pub struct SummaryInput<'a> {
     pub prepare: (&'static str, f64),
     /// Warnings of the reader (Debug form), if any.
     pub read_warnings: Vec<String>,
+    /// Why the radar time offset was estimated (None: it was not).
+    pub time_offset: Option<&'static str>,
     /// The estimator's noise model, e.g. "defaults (RioConfig::default(), ...)".
     pub estimator_noise: String,
     /// The radar noise the estimator was configured with (beside what it learnt).
@@ -91,6 +93,10 @@ fn write_summary(t: &mut String, s: &SummaryInput) -> std::fmt::Result {
     let ext_m = (out.final_extrinsics.translation - reference.translation).norm();
     let ext_deg = out.final_extrinsics.rotation.angle_to(&reference.rotation).to_degrees();
     writeln!(t, "    {label} {:>8.3} m   {:>6.2} deg", ext_m, ext_deg)?;
+    if let (Some(why), Some(last)) = (s.time_offset, out.scans.last()) {
+        let (offset, sigma) = (last.time_offset_s * 1e3, last.time_offset_sigma_s * 1e3);
+        writeln!(t, "    radar time offset      {offset:>8.1} ms    σ {sigma:.1} ms ({why})")?;
+    }
 
     write_learnt_noise(t, out, s.radar)?;
     write_updates(t, out)?;

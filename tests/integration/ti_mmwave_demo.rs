@@ -17,12 +17,24 @@ fn bag() -> Option<PathBuf> {
     None
 }
 
-fn run(bag: &Path) -> PathBuf {
-    let out = std::env::temp_dir().join(format!("rio-ti-demo-{}", std::process::id()));
+/// `rio run bag` with `extra` arguments; the output folder and the summary.
+fn run_with(bag: &Path, name: &str, extra: &[&str]) -> (PathBuf, String) {
+    let out = std::env::temp_dir().join(format!("rio-ti-demo-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let status = Command::new(env!("CARGO_BIN_EXE_rio")).arg("run").arg(bag).arg("--out").arg(&out).output().unwrap();
+    let status = Command::new(env!("CARGO_BIN_EXE_rio"))
+        .arg("run")
+        .arg(bag)
+        .args(extra)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
-    out
+    (out, String::from_utf8_lossy(&status.stdout).into_owned())
+}
+
+fn run(bag: &Path) -> PathBuf {
+    run_with(bag, "defaults", &[]).0
 }
 
 /// The columns `names` of a CSV file with a header, as numbers (empty cells NaN).
@@ -88,5 +100,27 @@ fn the_real_recording_keeps_its_height_rests_still_and_keeps_its_dopplers() {
     let distance = moving.iter().filter(|&&k| scans[3][k] + scans[4][k] > 0.0).count() as f64 / moving.len() as f64;
     eprintln!("moving scans with a trail or landmark update: {:.1} %", distance * 100.0);
     assert!(distance >= 0.5, "{distance} of {} moving scans with a distance update", moving.len());
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// Without the barometer the height rests on the radar and the IMU: within −0.5 to +0.6 m
+/// of the start throughout. The scans are timed by the trigger that starts their frame, so
+/// the estimator estimates where in the frame they were measured (`[time_offset]
+/// estimate_when_trigger_timed`): about the middle of its 18.5 ms, and the summary says so.
+/// Timed at the trigger itself, the height sank to −0.82 m.
+#[test]
+fn without_the_barometer_the_height_holds_and_the_frame_offset_is_estimated() {
+    let Some(bag) = bag() else { return };
+    let (out, summary) = run_with(&bag, "no-baro", &["--ablation", "no-barometer"]);
+    let s = columns(&out.join("states.csv"), &["pz"]);
+    let (lo, hi) =
+        s[0].iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), z| (lo.min(z - s[0][0]), hi.max(z - s[0][0])));
+    eprintln!("without the barometer: height from {lo:.2} to {hi:.2} m of the start");
+    assert!(lo >= -0.5 && hi <= 0.6, "height from {lo} to {hi} m");
+    let line = summary.lines().find(|l| l.contains("radar time offset")).expect("the summary reports the offset");
+    let offset: f64 = line.split_whitespace().nth(3).unwrap().parse().unwrap();
+    eprintln!("{}", line.trim());
+    assert!((5.0..=18.5).contains(&offset), "{offset} ms: within the 18.5 ms frame, about its middle");
+    assert!(line.contains("timed by a trigger"), "{line}");
     let _ = std::fs::remove_dir_all(&out);
 }

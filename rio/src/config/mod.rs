@@ -371,15 +371,33 @@ pub struct TimeOffsetConfig {
     pub initial_s: f64,
     /// Prior σ of `δt`, s. Default 0.05: half a frame of a 10 Hz radar.
     pub prior_sigma_s: f64,
+    /// Estimate `δt` when the recording's scans are timed by a hardware trigger and nothing
+    /// places them within their frame (`rio run --radar-frame-offset-ms`): a trigger marks
+    /// the start of a radar frame, and the scan is measured during the chirps after it, at
+    /// an offset the stamp does not say (the middle of the frame, where the chirps are
+    /// uniform). Default true. On the TI recording in shared/data/ti-mmwave-demo, whose
+    /// frames take 18.5 ms, the estimate settles at 11.0 ± 1.5 ms, from the Doppler update
+    /// alone too (docs/rio-models.md, "Radar time offset").
+    pub estimate_when_trigger_timed: bool,
 }
 
 impl Default for TimeOffsetConfig {
     fn default() -> Self {
-        TimeOffsetConfig { estimate: false, initial_s: 0.0, prior_sigma_s: 0.05 }
+        TimeOffsetConfig { estimate: false, initial_s: 0.0, prior_sigma_s: 0.05, estimate_when_trigger_timed: true }
     }
 }
 
 impl TimeOffsetConfig {
+    /// The recording's scans are timed by a hardware trigger, `placed_in_frame` whether
+    /// something (`--radar-frame-offset-ms`) already puts them within their frame: estimate
+    /// `δt` where [`TimeOffsetConfig::estimate_when_trigger_timed`] asks for it. Returns
+    /// whether that switched the estimation on.
+    pub fn trigger_timed(&mut self, placed_in_frame: bool) -> bool {
+        let switch_on = self.estimate_when_trigger_timed && !placed_in_frame && !self.estimate;
+        self.estimate |= switch_on;
+        switch_on
+    }
+
     /// How far before a scan's stamp its measurement may lie, s (3σ of the prior, or the
     /// fixed offset): a batch run hands scans to the estimator this early.
     pub fn lookahead_s(&self) -> f64 {
@@ -490,6 +508,17 @@ mod renamed_tests {
         let names: Vec<String> = renamed.iter().map(|k| k.to_string()).collect();
         assert_eq!(renamed.len(), 4, "{names:?}");
         assert!(names[0].contains("`trails.gate_probability` is now `association.gate_probability`"), "{names:?}");
+    }
+
+    #[test]
+    fn trigger_timed_scans_switch_the_offset_estimate_on_unless_placed_or_declined() {
+        let mut offset = TimeOffsetConfig::default();
+        assert!(offset.trigger_timed(false) && offset.estimate);
+        assert!(!offset.trigger_timed(false), "already on: nothing switched");
+        let mut placed = TimeOffsetConfig::default();
+        assert!(!placed.trigger_timed(true) && !placed.estimate);
+        let mut declined = TimeOffsetConfig { estimate_when_trigger_timed: false, ..TimeOffsetConfig::default() };
+        assert!(!declined.trigger_timed(false) && !declined.estimate);
     }
 
     #[test]

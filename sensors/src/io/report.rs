@@ -71,6 +71,8 @@ pub struct ReadReport {
     /// Point clouds skipped because the trigger of their frame is not in the recording (the
     /// first cloud with `TriggerFrame::Previous`).
     pub scans_without_trigger: u64,
+    /// Point clouds timed by a trigger topic (`StampSource::Trigger`, chosen or given).
+    pub scans_trigger_timed: u64,
     /// Messages on topics that are not read (bags and MCAP files).
     pub messages_ignored: u64,
     pub warnings: Vec<Warning>,

@@ -270,7 +270,10 @@ impl RosConverter {
             StampSource::RecordTime => record_time,
             StampSource::Trigger => {
                 match self.trigger.scan_time(c.header.stamp, record_time, &self.radar_topic, report) {
-                    Some(t) => t,
+                    Some(t) => {
+                        report.scans_trigger_timed += 1;
+                        t
+                    }
                     None => return Ok(None),
                 }
             }
