@@ -237,14 +237,8 @@ impl EgoVelocity {
         let v =
             RadarVelocity::at(state, self.velocity, self.orientation, self.gyro_bias, &self.extrinsics, &self.gyro)?;
         let mut lin = Linearization::new(3);
-        lin.set_jacobian(self.velocity, 0, &v.d_velocity);
-        lin.set_jacobian(self.orientation, 0, &v.d_orientation);
-        lin.set_jacobian(self.gyro_bias, 0, &v.d_gyro_bias);
-        lin.set_jacobian(self.extrinsics.translation, 0, &v.d_translation);
         lin.set_jacobian(self.extrinsics.rotation, 0, &v.d_rotation);
-        if let Some(shift) = &self.time_offset {
-            lin.set_jacobian(shift.block, 0, &shift.rate);
-        }
+        self.set_other_jacobians(&mut lin, 0, &v);
         let covariance = filter.prediction_covariance(&lin)?;
         Ok((v.value, Matrix3::from_fn(|i, j| covariance[(i, j)])))
     }
@@ -258,17 +252,23 @@ impl EgoVelocity {
             RadarVelocity::at(state, self.velocity, self.orientation, self.gyro_bias, &self.extrinsics, &self.gyro)?;
         let mut lin = Linearization::new(6);
         lin.set_jacobian(self.extrinsics.rotation, 0, &Matrix3::identity());
-        lin.set_jacobian(self.velocity, 3, &v.d_velocity);
-        lin.set_jacobian(self.orientation, 3, &v.d_orientation);
-        lin.set_jacobian(self.gyro_bias, 3, &v.d_gyro_bias);
-        lin.set_jacobian(self.extrinsics.translation, 3, &v.d_translation);
-        if let Some(shift) = &self.time_offset {
-            lin.set_jacobian(shift.block, 3, &shift.rate);
-        }
+        self.set_other_jacobians(&mut lin, 3, &v);
         let joint = filter.prediction_covariance(&lin)?;
         let joint = Matrix6::from_fn(|i, j| joint[(i, j)]);
         let kept = Matrix3::identity() - self.attenuation;
         Ok(kept * super::second_order::rotated_vector_covariance(&v.value, &joint) * kept.transpose())
+    }
+
+    /// The radar velocity's Jacobians in every block but the extrinsic rotation, in rows
+    /// `row..row + 3` of `lin` (the time offset's where it is estimated).
+    fn set_other_jacobians(&self, lin: &mut Linearization, row: usize, v: &RadarVelocity) {
+        lin.set_jacobian(self.velocity, row, &v.d_velocity);
+        lin.set_jacobian(self.orientation, row, &v.d_orientation);
+        lin.set_jacobian(self.gyro_bias, row, &v.d_gyro_bias);
+        lin.set_jacobian(self.extrinsics.translation, row, &v.d_translation);
+        if let Some(shift) = &self.time_offset {
+            lin.set_jacobian(shift.block, row, &shift.rate);
+        }
     }
 
     /// The scan's radar velocity with the attenuation undone, `(I − A)⁻¹ z` (unbiased to

@@ -175,6 +175,20 @@ mod tests {
             .collect()
     }
 
+    const G: Vector3<f64> = Vector3::new(0.0, 0.0, 9.81);
+
+    /// 2 s of rest before the start (20 windows of its scatter).
+    fn rest_before_start() -> Vec<ImuSample> {
+        (0..20).flat_map(|k| window(-2.0 + k as f64 * 0.1, |_| G)).collect()
+    }
+
+    /// A test of 5 windows that has started from `rest`.
+    fn started_from(rest: &[ImuSample]) -> ImuStillness {
+        let mut still = ImuStillness::new(5, 0.02, 0.002, 3.0);
+        still.continue_rest(rest);
+        still
+    }
+
     #[test]
     fn still_after_enough_agreeing_windows_and_not_once_the_acceleration_shifts() {
         let g = Vector3::new(0.0, 0.0, 9.81);
@@ -195,22 +209,19 @@ mod tests {
 
     #[test]
     fn the_start_rest_is_still_at_once_until_the_imu_leaves_it() {
-        let g = Vector3::new(0.0, 0.0, 9.81);
-        let mut still = ImuStillness::new(5, 0.02, 0.002, 3.0);
-        // 2 s of rest before the start: 20 windows of its scatter.
-        let rest: Vec<ImuSample> = (0..20).flat_map(|k| window(-2.0 + k as f64 * 0.1, |_| g)).collect();
-        still.continue_rest(&rest);
+        let g = G;
+        let rest = rest_before_start();
+        let mut still = started_from(&rest);
         assert!(still.observe(&window(0.0, |_| g)), "the first window after the start is still");
         // The radar's test failing once (its noise not yet learnt) leaves the rest standing.
         still.radar_moving(&window(0.1, |_| g));
         assert!(still.observe(&window(0.2, |_| g)));
         // The gyro σ of a window is the rest's scatter over the window's samples, not what
         // two equal readings say of themselves (0).
-        let mut noisy = ImuStillness::new(5, 0.02, 0.002, 3.0);
         let wiggle = |k: usize| Vector3::repeat(if k.is_multiple_of(2) { 0.01 } else { -0.01 });
         let rest_g: Vec<ImuSample> =
             rest.iter().enumerate().map(|(k, s)| ImuSample { gyro: wiggle(k), ..*s }).collect();
-        noisy.continue_rest(&rest_g);
+        let mut noisy = started_from(&rest_g);
         assert!(noisy.observe(&window(0.0, |_| g)[..2]));
         let sigma = noisy.latest_gyro().unwrap().1;
         assert!((sigma.x - 0.01 / 2f64.sqrt()).abs() < 1e-4, "{sigma:?}");
@@ -222,15 +233,12 @@ mod tests {
 
     #[test]
     fn a_radar_motion_with_the_imu_off_its_rest_ends_the_start_rest() {
-        let g = Vector3::new(0.0, 0.0, 9.81);
-        let mut still = ImuStillness::new(5, 0.02, 0.002, 3.0);
-        let rest: Vec<ImuSample> = (0..20).flat_map(|k| window(-2.0 + k as f64 * 0.1, |_| g)).collect();
-        still.continue_rest(&rest);
+        let (g, rest) = (G, rest_before_start());
+        let mut still = started_from(&rest);
         still.radar_moving(&window(0.0, |_| g + Vector3::x() * 0.1));
         assert!(!still.observe(&window(0.1, |_| g)));
         // Too few samples to tell neither starts nor ends anything.
-        let mut still = ImuStillness::new(5, 0.02, 0.002, 3.0);
-        still.continue_rest(&rest);
+        let mut still = started_from(&rest);
         still.radar_moving(&window(0.0, |_| g)[..1]);
         assert!(!still.observe(&window(0.05, |_| g)[..1]));
         assert!(still.observe(&window(0.1, |_| g)));
