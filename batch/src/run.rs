@@ -129,6 +129,9 @@ pub struct RunOutput {
     /// What each sensor-stage sample (the barometer's) did.
     pub samples: Vec<SampleReport>,
     pub final_extrinsics: Extrinsics,
+    /// The filter's standard deviations of the final extrinsics per axis (translation m,
+    /// rotation rad, in the radar frame's axes), None when they were not estimated.
+    pub final_extrinsics_sigmas: Option<(Vector3<f64>, Vector3<f64>)>,
     pub imu_steps: usize,
     /// Wall time of the whole run, seconds.
     pub wall_s: f64,
@@ -184,6 +187,7 @@ pub fn run_with_hooks(
         scans: Vec::new(),
         samples: Vec::new(),
         final_extrinsics: *extrinsics,
+        final_extrinsics_sigmas: None,
         imu_steps: 0,
         wall_s: 0.0,
         timing: EstimatorTiming::default(),
@@ -239,6 +243,7 @@ pub fn run_with_hooks(
     out.samples.extend(est.filter_mut().take_sample_reports());
     progress(records.len());
     out.final_extrinsics = est.filter().extrinsics();
+    out.final_extrinsics_sigmas = est.filter().extrinsics_sigmas();
     out.warnings = est.take_warnings();
     out.timing = est.filter().timing().clone();
     out.wall_s = began.elapsed().as_secs_f64();

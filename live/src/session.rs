@@ -98,6 +98,7 @@ pub fn run_session<S: PacketSink>(
             scans: Vec::new(),
             samples: Vec::new(),
             final_extrinsics: Extrinsics::default(),
+            final_extrinsics_sigmas: None,
             imu_steps: 0,
             wall_s: 0.0,
             timing: Default::default(),
@@ -233,6 +234,7 @@ impl<S: PacketSink> Session<'_, S> {
         if let Stage::Running(est) = &mut self.stage {
             self.out.scans.extend(est.flush()?);
             self.out.final_extrinsics = est.filter().extrinsics();
+            self.out.final_extrinsics_sigmas = est.filter().extrinsics_sigmas();
             self.out.timing = est.filter().timing().clone();
             self.out.warnings.extend(est.take_warnings());
         }

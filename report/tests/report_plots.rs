@@ -38,6 +38,7 @@ fn run(n: usize, sigma: f64) -> RunOutput {
         scans: Vec::new(),
         samples: Vec::new(),
         final_extrinsics: Extrinsics::identity(),
+        final_extrinsics_sigmas: None,
         imu_steps: n,
         wall_s: 0.0,
         timing: Default::default(),

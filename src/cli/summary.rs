@@ -93,6 +93,16 @@ fn write_summary(t: &mut String, s: &SummaryInput) -> std::fmt::Result {
     let ext_m = (out.final_extrinsics.translation - reference.translation).norm();
     let ext_deg = out.final_extrinsics.rotation.angle_to(&reference.rotation).to_degrees();
     writeln!(t, "    {label} {:>8.3} m   {:>6.2} deg", ext_m, ext_deg)?;
+    if let Some((sigma_t, sigma_r)) = out.final_extrinsics_sigmas {
+        // The norm of the per-axis sigmas: the RMS error a consistent filter expects.
+        let (cm, deg) = (sigma_t * 100.0, sigma_r.map(f64::to_degrees));
+        writeln!(t, "    extrinsics σ at the end{:>8.3} m   {:>6.2} deg", sigma_t.norm(), deg.norm())?;
+        writeln!(
+            t,
+            "      per axis: translation (IMU x y z) {:.1} {:.1} {:.1} cm, rotation (radar x y z) {:.2} {:.2} {:.2} deg",
+            cm.x, cm.y, cm.z, deg.x, deg.y, deg.z
+        )?;
+    }
     if let (Some(why), Some(last)) = (s.time_offset, out.scans.last()) {
         let (offset, sigma) = (last.time_offset_s * 1e3, last.time_offset_sigma_s * 1e3);
         writeln!(t, "    radar time offset      {offset:>8.1} ms    σ {sigma:.1} ms ({why})")?;

@@ -61,6 +61,15 @@ fn check_output_folder(out: &Path) {
     let angular = summary.lines().find(|l| l.trim_start().starts_with("angular noise")).expect("learnt noise");
     let scale: f64 = angular.split_whitespace().nth(2).unwrap().parse().unwrap();
     assert!((scale - 1.0).abs() < 0.1, "{angular}");
+    // The calibration's uncertainty beside its error (or, from a dataset's true calibration,
+    // its change), and the error within three of it.
+    let degrees = |labels: &[&str]| -> f64 {
+        let line = summary.lines().find(|l| labels.iter().any(|label| l.trim_start().starts_with(label)));
+        line.unwrap_or_else(|| panic!("{labels:?}")).split_whitespace().rev().nth(1).unwrap().parse().unwrap()
+    };
+    let error = degrees(&["extrinsics error", "extrinsics change"]);
+    let sigma = degrees(&["extrinsics σ at the end"]);
+    assert!(sigma > 0.0 && error < 3.0 * sigma, "error {error}°, σ {sigma}°\n{summary}");
     check_scans_csv(&out.join("scans.csv"));
 }
 
