@@ -430,8 +430,10 @@ pub struct UpdateSwitches {
     pub trails: bool,
     /// Landmark-distance updates. Default true.
     pub landmarks: bool,
-    /// How the Doppler velocities enter the filter. Default `bias-compensated`; also
-    /// `per-point` and `direction-calibrated` (docs/rio-models.md).
+    /// How the Doppler velocities enter the filter. Default `bias-compensated` (which hands
+    /// over to `direction-calibrated` while the learnt angular noise is beyond what its
+    /// first-order attenuation holds); also `per-point` and `direction-calibrated`
+    /// (docs/rio-models.md).
     pub doppler_model: DopplerModel,
     /// After this many scans in a row whose (bias-compensated) Doppler update failed its
     /// gate, the velocity is taken to have changed in a way the IMU model does not know (a
@@ -463,7 +465,10 @@ pub enum DopplerModel {
     /// velocity in the directions the scan spans least when the directions are noisy.
     PerPoint,
     /// All points compressed into one 3D radar-velocity measurement with the
-    /// errors-in-variables bias of the noisy directions removed (models::EgoVelocity).
+    /// errors-in-variables bias of the noisy directions removed (models::EgoVelocity);
+    /// direction-calibrated while the learnt angular σ has been beyond 2.45 times the
+    /// configured for a second, until it is back under twice (docs/rio-models.md, "Beyond
+    /// the first order").
     BiasCompensated,
     /// The same 3D measurement with each detection's direction replaced by its expected
     /// true direction under the learnt distribution of measured directions

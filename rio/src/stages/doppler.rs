@@ -38,6 +38,15 @@ const CREDIBLE_MIN_INLIER_SHARE: f64 = 0.5;
 /// every direction: wide enough that the scan's own update, gated against it, is taken.
 const RESET_WIDENING: f64 = 2.0;
 
+/// The bias-compensated model hands over to the direction-calibrated one when the learnt
+/// angular variance has exceeded its cap ([`MAX_DIRECTION_SCALE`], twice the configured σ)
+/// by this factor (σ 2.45 times the configured: halfway, in σ, to three times), and takes
+/// over again once it is back under the cap.
+const HAND_OVER_ABOVE: f64 = 1.5;
+/// ...for this long, s. At its first moving scans the level can run high for a moment (half
+/// a second at 12 times the configured variance on the mission at half the noise, seed 48).
+const HAND_OVER_AFTER_S: f64 = 1.0;
+
 /// What the Doppler stage is configured with (sections of [`RioConfig`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct DopplerStageConfig {
@@ -82,6 +91,11 @@ pub struct DopplerStage {
     rejected_in_a_row: usize,
     /// Where the static points are measured (doppler::direction_prior).
     directions: DirectionPrior,
+    /// The bias-compensated model has handed over to the direction-calibrated one: the
+    /// learnt angular noise is beyond what its first-order attenuation models.
+    beyond_first_order: bool,
+    /// Since when the learnt angular noise has been beyond the hand-over level (None: it is not).
+    above_since: Option<eskf::Time>,
 }
 
 impl DopplerStage {
@@ -94,7 +108,14 @@ impl DopplerStage {
             noise_level = noise_level.starting_at_direction_scale(MAX_DIRECTION_SCALE);
         }
         let directions = DirectionPrior::new();
-        DopplerStage { config, noise_level, rejected_in_a_row: 0, directions }
+        DopplerStage {
+            config,
+            noise_level,
+            rejected_in_a_row: 0,
+            directions,
+            beyond_first_order: false,
+            above_since: None,
+        }
     }
 
     /// The radar noise learnt so far: Doppler σ (m/s) and the ratio of the true angular σ
@@ -112,10 +133,10 @@ impl ScanStage for DopplerStage {
     }
 
     fn process(&mut self, ctx: &mut StageContext, scan: &mut ScanData, report: &mut StageReport) -> Result<()> {
-        for key in ["ransac_inliers", "static_points", "doppler_scale", "doppler_nis"] {
+        for key in ["ransac_inliers", "static_points", "doppler_scale", "doppler_nis", "direction_calibrated"] {
             report.set(key, 0.0);
         }
-        if self.config.model == DopplerModel::DirectionCalibrated {
+        if self.config.model != DopplerModel::PerPoint {
             self.directions.observe(&scan.points, &scan.outside_angles);
         }
         scan.points = self.unwrap(ctx, &scan.points, report)?;
@@ -258,9 +279,11 @@ impl DopplerStage {
         report: &mut StageReport,
     ) -> Result<()> {
         let (blocks, state, gyro) = (ctx.blocks, ctx.filter.state(), ctx.imu_sample.gyro);
-        let fitted = match self.config.model {
-            DopplerModel::DirectionCalibrated => self.calibrated_model(ctx, inliers, noise),
-            _ => EgoVelocity::from_points_with(state, &blocks.imu, blocks.extrinsics, gyro, inliers, noise)
+        let calibrated = self.direction_calibrated(ctx.imu_sample.t);
+        report.set("direction_calibrated", if calibrated { 1.0 } else { 0.0 });
+        let fitted = match calibrated {
+            true => self.calibrated_model(ctx, inliers, noise),
+            false => EgoVelocity::from_points_with(state, &blocks.imu, blocks.extrinsics, gyro, inliers, noise)
                 .map(|m| (m.measured, m)),
         };
         let (plain_fit, mut model) = match fitted {
@@ -297,6 +320,20 @@ impl DopplerStage {
         report.updates =
             UpdateCounts { accepted: whole.accepted * inliers.len(), rejected: whole.rejected * inliers.len() };
         Ok(())
+    }
+
+    /// Whether this scan's measurement is the direction-calibrated one: configured so, or
+    /// the learnt angular noise has been beyond what the bias-compensated model's
+    /// first-order attenuation holds (docs/rio-models.md, "Beyond the first order").
+    fn direction_calibrated(&mut self, now: eskf::Time) -> bool {
+        let learnt = self.noise_level.learnt_direction_scale();
+        let above = learnt > HAND_OVER_ABOVE * MAX_DIRECTION_SCALE;
+        self.above_since = if above { self.above_since.or(Some(now)) } else { None };
+        self.beyond_first_order = match self.beyond_first_order {
+            true => learnt >= MAX_DIRECTION_SCALE,
+            false => self.above_since.is_some_and(|since| now.seconds_since(since) >= HAND_OVER_AFTER_S),
+        };
+        self.config.model == DopplerModel::DirectionCalibrated || self.beyond_first_order
     }
 
     /// The direction-calibrated measurement (docs/rio-models.md, "Direction-calibrated
