@@ -3,6 +3,7 @@
 use crate::covariance::{BlockTransforms, Covariance, CovarianceView, UpdateForm, UpdateScratch};
 use crate::error::{FilterError, Result};
 use crate::gating::{Gating, UpdateReport};
+use crate::held::HeldBlock;
 use crate::manifold::Manifold;
 use crate::model::{Linearization, MeasurementModel, Noise, ProcessModel, Transition};
 use crate::state::{AnyBlockId, BlockId, BlockKind, ErasedBlock, State};
@@ -45,6 +46,8 @@ pub struct Filter {
     resets: BlockTransforms,
     /// N of the observability-constrained update; `None` (the default) leaves it off.
     unobservable: Option<UnobservableDirections>,
+    /// Directions the updates leave alone for now (crate::held).
+    pub(crate) held: Vec<HeldBlock>,
 }
 
 /// Buffers of [`Filter::propagate`], reused across steps.
@@ -508,6 +511,10 @@ impl Filter {
             }
         }
         let mut h = Mat::from_fn(m, index.len(), |r, c| lin.jacobians[hcols[c].0].h[(r, hcols[c].1)]);
+        if !self.held.is_empty() {
+            let blocks: Vec<AnyBlockId> = lin.jacobians.iter().map(|j| j.block).collect();
+            self.project_held(&blocks, &hcols, &mut h);
+        }
         if let Some(u) = &mut self.unobservable {
             if u.dim() != self.state.dim() {
                 return Err(FilterError::dim("unobservable directions (rows)", self.state.dim(), u.dim()));

@@ -22,6 +22,7 @@ pub mod covariance;
 mod error;
 mod filter;
 mod gating;
+mod held;
 pub mod jacobian_check;
 mod landmark_pool;
 pub mod manifold;

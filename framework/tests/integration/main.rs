@@ -4,6 +4,7 @@
 
 mod covariance_vs_dense;
 mod gating;
+mod held_directions;
 mod jacobian_checker;
 mod observability_constraint;
 mod observability_planar_slam;

@@ -14,6 +14,7 @@
 //! ```
 //! docs/rio.md describes every step and its configuration.
 
+mod excitation;
 mod queue;
 mod report;
 mod scan;

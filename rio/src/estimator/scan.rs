@@ -34,9 +34,14 @@ impl RioEstimator {
         data.set_static_points(None);
         report.preprocess_s = started.elapsed().as_secs_f64();
 
-        report.stages = self.run_stages(&mut data, started)?;
+        // The calibration axes the motion does not excite are held for every update of the
+        // scan, and released whatever the stages did.
+        self.hold_unexcited_calibration()?;
+        let ran = self.run_stages(&mut data, started);
         let lap = Instant::now();
-        self.finish_stages(&mut data, &mut report.stages)?;
+        let finished = ran.and_then(|mut stages| self.finish_stages(&mut data, &mut stages).map(|()| stages));
+        self.filter.release_held_directions();
+        report.stages = finished?;
         report.clones = self.clones.len();
         report.time_offset_s = self.radar_time_offset();
         report.time_offset_sigma_s = self.radar_time_offset_sigma()?;
@@ -48,6 +53,25 @@ impl RioEstimator {
         report.bookkeeping_s = lap.elapsed().as_secs_f64();
         report.processing_s = started.elapsed().as_secs_f64();
         Ok(report)
+    }
+
+    /// Holds the axes of the extrinsic rotation the body's motion does not excite
+    /// (estimator::excitation), when the rotation is estimated.
+    fn hold_unexcited_calibration(&mut self) -> Result<()> {
+        let rotation = self.blocks.extrinsics.rotation;
+        if self.filter.state().range(rotation)?.is_none() {
+            return Ok(());
+        }
+        let velocity = self.blocks.imu.velocity;
+        let covariance = self.filter.covariance_of(&[velocity.into()])?;
+        let covariance = nalgebra::Matrix3::from_fn(|i, j| covariance[(i, j)]);
+        let state = self.filter.state();
+        let (v, orientation, r_ir) =
+            (state.get(velocity)?, state.get(self.blocks.imu.orientation)?, state.get(rotation)?);
+        match super::excitation::unexcited_rotation_axes(v, &covariance, orientation, r_ir) {
+            Some(axes) => self.filter.hold_directions(rotation, &axes),
+            None => Ok(()),
+        }
     }
 
     /// Clones the pose of the scan's measurement time; returns the clone's sequence number.

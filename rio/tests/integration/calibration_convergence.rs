@@ -10,9 +10,9 @@ use rio_batch::EstimatorNoise;
 use rio_sim::{simulate, SimConfig};
 use sensors::Extrinsics;
 
-/// The targets: 3 cm and 2 degrees (the paper: 6.4 cm and 3.3 degrees on real data).
+/// The targets: 3 cm and 1.5 degrees (the paper: 6.4 cm and 3.3 degrees on real data).
 const MAX_TRANSLATION_M: f64 = 0.03;
-const MAX_ROTATION_DEG: f64 = 2.0;
+const MAX_ROTATION_DEG: f64 = 1.5;
 
 /// Seeds 1 to 3 of the mission, started 40 cm and 20 degrees per axis off with the prior
 /// loosened to match; `noise` is the estimator's noise model.
@@ -46,18 +46,17 @@ fn converges_from_40_cm_and_20_degrees_off(noise: EstimatorNoise) {
 }
 
 #[test]
-#[ignore = "fails on the defaults: seed 2 ends 4.50 deg off (seeds 1-2: 1.7, 2.2 cm; 0.48, 4.50 deg; \
-            5.97 deg before the second-order noise of the calibration, docs/rio-models.md); the \
-            bound is kept until the estimator meets it"]
 fn extrinsics_converge_from_40_cm_and_20_degrees_off_on_the_defaults() {
     // As `rio run` does for the built-in flight: RioConfig::default(), told the radar's
-    // Doppler limit.
+    // Doppler limit. Seeds 1, 2, 3: 1.8, 2.0, 1.8 cm and 0.51, 1.06, 0.55 degrees. Seed 2
+    // ended 4.50 degrees off while its take-off turned the calibration about the vertical
+    // (docs/rio-models.md, "Calibration axes the motion does not excite").
     converges_from_40_cm_and_20_degrees_off(EstimatorNoise::Defaults);
 }
 
 #[test]
 fn extrinsics_converge_when_the_estimator_is_told_the_simulators_noise() {
-    // The consistency reference (`--matched-noise`). Measured at 2973302 with seeds 1, 2, 3:
-    // 1.8, 2.3, 1.7 cm and 0.61, 1.06, 0.81 degrees.
+    // The consistency reference (`--matched-noise`). Seeds 1, 2, 3: 1.6, 2.4, 1.9 cm and
+    // 0.35, 0.34, 0.66 degrees.
     converges_from_40_cm_and_20_degrees_off(EstimatorNoise::Matched);
 }
