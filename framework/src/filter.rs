@@ -511,10 +511,7 @@ impl Filter {
             }
         }
         let mut h = Mat::from_fn(m, index.len(), |r, c| lin.jacobians[hcols[c].0].h[(r, hcols[c].1)]);
-        if !self.held.is_empty() {
-            let blocks: Vec<AnyBlockId> = lin.jacobians.iter().map(|j| j.block).collect();
-            self.project_held(&blocks, &hcols, &mut h);
-        }
+        self.project_held(&lin.jacobians, &hcols, &mut h);
         if let Some(u) = &mut self.unobservable {
             if u.dim() != self.state.dim() {
                 return Err(FilterError::dim("unobservable directions (rows)", self.state.dim(), u.dim()));

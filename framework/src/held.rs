@@ -12,8 +12,10 @@
 
 use crate::error::{FilterError, Result};
 use crate::filter::Filter;
+use crate::model::BlockJacobian;
 use crate::state::AnyBlockId;
-use faer::Mat;
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, MatRef, Par};
 use nalgebra::DMatrix;
 
 /// One held block: its id and the projector `I − D (DᵀD)⁻¹ Dᵀ` (DOF × DOF).
@@ -65,17 +67,15 @@ impl Filter {
     }
 
     /// Projects the held blocks' columns of the compact Jacobian `h`, whose column `c`
-    /// is DOF `hcols[c].1` of the block `blocks[hcols[c].0]`.
-    pub(crate) fn project_held(&self, blocks: &[AnyBlockId], hcols: &[(usize, usize)], h: &mut Mat<f64>) {
+    /// is DOF `hcols[c].1` of the block of `jacobians[hcols[c].0]`.
+    pub(crate) fn project_held(&self, jacobians: &[BlockJacobian], hcols: &[(usize, usize)], h: &mut Mat<f64>) {
         for held in &self.held {
-            let Some(first) = hcols.iter().position(|&(j, _)| blocks[j] == held.block) else { continue };
+            // A block's columns are contiguous (one Jacobian per block).
+            let Some(first) = hcols.iter().position(|&(j, _)| jacobians[j].block == held.block) else { continue };
             let dof = held.projector.nrows();
-            for r in 0..h.nrows() {
-                let row: Vec<f64> = (0..dof).map(|c| h[(r, first + c)]).collect();
-                for c in 0..dof {
-                    h[(r, first + c)] = (0..dof).map(|k| row[k] * held.projector[(k, c)]).sum();
-                }
-            }
+            let projector = MatRef::from_column_major_slice(held.projector.as_slice(), dof, dof);
+            let columns = h.as_ref().subcols(first, dof).to_owned();
+            matmul(h.as_mut().subcols_mut(first, dof), Accum::Replace, columns.as_ref(), projector, 1.0, Par::Seq);
         }
     }
 }
