@@ -41,6 +41,10 @@ const DENSITY_FLOOR: f64 = 1e-3;
 const REFRESH_SCANS: u32 = 4;
 /// Relative change of an angular σ that recomputes the derivatives before their time.
 const REFRESH_SIGMA_CHANGE: f64 = 0.05;
+/// A bin counts as occupied above this share of the fullest bin (for the quantisation step).
+const QUANTISED_FLOOR: f64 = 1e-3;
+/// Occupied bins further apart than this on average are a radar's quantised angles.
+const QUANTISED_SPACING_BINS: f64 = 2.0;
 /// Largest posterior shift, in σ (a Gaussian error rarely exceeds it).
 const MAX_SHIFT_SIGMAS: f64 = 2.0;
 /// Bounds of the posterior variance, as shares of `σ²`: a log-concave prior only narrows
@@ -75,9 +79,32 @@ impl AngleDensity {
         }
     }
 
-    /// Recomputes the log-density derivatives with a Gaussian kernel of `bandwidth` rad,
-    /// renormalised by the kernel's mass inside the histogram at its ends.
+    /// The spacing of the measured values where a radar reports quantised angles (the TI
+    /// mmWave demo's angle bins: 63 distinct elevations in 17 872 detections of the TI
+    /// recording), rad; 0 where the occupied bins leave no gaps (continuous angles). The
+    /// occupied bins are those above `QUANTISED_FLOOR` of the fullest.
+    fn quantisation_step(&self) -> f64 {
+        let peak = self.counts.iter().cloned().fold(0.0, f64::max);
+        let occupied: Vec<usize> =
+            (0..self.counts.len()).filter(|&i| self.counts[i] > QUANTISED_FLOOR * peak).collect();
+        let (Some(first), Some(last)) = (occupied.first(), occupied.last()) else { return 0.0 };
+        if occupied.len() < 2 {
+            return 0.0;
+        }
+        let spacing = (last - first) as f64 / (occupied.len() - 1) as f64;
+        if spacing > QUANTISED_SPACING_BINS {
+            spacing * BIN
+        } else {
+            0.0
+        }
+    }
+
+    /// Recomputes the log-density derivatives with a Gaussian kernel of `bandwidth` rad, or
+    /// of the quantisation step where that is wider (a comb of measured values would
+    /// otherwise read as a density with a peak at every value), renormalised by the
+    /// kernel's mass inside the histogram at its ends.
     fn refresh(&mut self, bandwidth: f64) {
+        let bandwidth = bandwidth.max(self.quantisation_step());
         let n = self.counts.len();
         let h = (bandwidth / BIN).max(1.0);
         let reach = (3.0 * h).ceil() as isize;
@@ -288,6 +315,30 @@ mod tests {
         let prior = box_prior(30.0);
         let e = estimated_elevation_deg(&prior, 24.0);
         assert!((e - 24.0).abs() < 0.6, "{e}");
+    }
+
+    #[test]
+    fn quantised_angles_are_smoothed_over_their_step() {
+        // Elevations uniform over ±30°, reported on a 1.8° grid (a radar's angle bins).
+        let mut prior = DirectionPrior::new();
+        let pts: Vec<_> = (0..20000)
+            .map(|i| {
+                let e = 60.0 * (i as f64 * 0.618_033_988_75).fract() - 30.0;
+                point(0.0, (e / 1.8).round() * 1.8)
+            })
+            .collect();
+        prior.observe(&pts, &[]);
+        prior.refresh(&sigmas(1.5, 3.0));
+        let step = prior.elevation.quantisation_step().to_degrees();
+        assert!((1.7..1.9).contains(&step), "{step}");
+        assert_eq!(prior.azimuth.quantisation_step(), 0.0, "a single value is no grid");
+        // Inside the flat field of view a detection keeps its angle and its full variance:
+        // a kernel narrower than the step reads a peak at every grid value.
+        let (mean, variance) = prior.elevation.posterior(10.8f64.to_radians(), 3f64.to_radians());
+        assert!((mean.to_degrees() - 10.8).abs() < 0.3, "{}", mean.to_degrees());
+        let share = variance / 3f64.to_radians().powi(2);
+        assert!((0.7..1.3).contains(&share), "{share}");
+        assert_eq!(box_prior(15.0).elevation.quantisation_step(), 0.0, "continuous angles");
     }
 
     #[test]
