@@ -47,7 +47,8 @@ impl Layout {
             cols.extend([format!("{name}_accepted"), format!("{name}_rejected"), format!("{name}_ms")]);
             cols.extend(keys.iter().map(|k| k.to_string()));
         }
-        cols.extend(["time_offset_ms".to_string(), "time_offset_sigma_ms".into(), "processing_ms".into()]);
+        cols.extend(["time_offset_ms".to_string(), "time_offset_sigma_ms".into()]);
+        cols.extend(["calibration_axes_held".to_string(), "processing_ms".into()]);
         cols.extend(self.stages.iter().map(|(name, _)| format!("{name}_note")));
         cols.join(",")
     }
@@ -64,6 +65,7 @@ impl Layout {
         cells.extend([
             format!("{:.2}", s.time_offset_s * 1e3),
             format!("{:.2}", s.time_offset_sigma_s * 1e3),
+            s.calibration_axes_held.to_string(),
             format!("{:.4}", s.processing_s * 1e3),
         ]);
         cells.extend(self.stages.iter().map(|(name, _)| quoted_note(s.stage(name))));

@@ -91,6 +91,10 @@ fn check_scans_csv(path: &Path) {
         last = now;
         assert!(r[statics].parse::<usize>().unwrap() <= r[kept].parse::<usize>().unwrap(), "{r:?}");
     }
+    // Every flight here starts at rest, where no axis of the calibration is excited.
+    let held = col("calibration_axes_held");
+    assert_eq!(rows[0][held], "3", "the first scan, at rest");
+    assert!(rows.iter().all(|r| r[held].parse::<usize>().is_ok_and(|n| n <= 3)));
 }
 
 #[test]

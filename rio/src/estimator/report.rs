@@ -27,6 +27,9 @@ pub struct ScanReport {
     pub time_offset_s: f64,
     /// Its standard deviation in the filter, s (0 when not estimated).
     pub time_offset_sigma_s: f64,
+    /// Axes of the extrinsic rotation held for the scan's updates, 0 to 3: the motion did
+    /// not excite them (docs/rio-models.md, "Calibration axes the motion does not excite").
+    pub calibration_axes_held: usize,
     pub stages: Vec<StageReport>,
     /// Wall time of preprocessing and cloning, s.
     pub preprocess_s: f64,

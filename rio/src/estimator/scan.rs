@@ -36,7 +36,7 @@ impl RioEstimator {
 
         // The calibration axes the motion does not excite are held for every update of the
         // scan, and released whatever the stages did.
-        self.hold_unexcited_calibration()?;
+        report.calibration_axes_held = self.hold_unexcited_calibration()?;
         let ran = self.run_stages(&mut data, started);
         let lap = Instant::now();
         let finished = ran.and_then(|mut stages| self.finish_stages(&mut data, &mut stages).map(|()| stages));
@@ -56,11 +56,11 @@ impl RioEstimator {
     }
 
     /// Holds the axes of the extrinsic rotation the body's motion does not excite
-    /// (estimator::excitation), when the rotation is estimated.
-    fn hold_unexcited_calibration(&mut self) -> Result<()> {
+    /// (estimator::excitation), when the rotation is estimated; returns how many.
+    fn hold_unexcited_calibration(&mut self) -> Result<usize> {
         let rotation = self.blocks.extrinsics.rotation;
         if self.filter.state().range(rotation)?.is_none() {
-            return Ok(());
+            return Ok(0);
         }
         let velocity = self.blocks.imu.velocity;
         let covariance = self.filter.covariance_of(&[velocity.into()])?;
@@ -69,8 +69,8 @@ impl RioEstimator {
         let (v, orientation, r_ir) =
             (state.get(velocity)?, state.get(self.blocks.imu.orientation)?, state.get(rotation)?);
         match super::excitation::unexcited_rotation_axes(v, &covariance, orientation, r_ir) {
-            Some(axes) => self.filter.hold_directions(rotation, &axes),
-            None => Ok(()),
+            Some(axes) => self.filter.hold_directions(rotation, &axes).map(|()| axes.ncols()),
+            None => Ok(0),
         }
     }
 
