@@ -173,7 +173,17 @@ fn write_learnt_noise(t: &mut String, out: &RunOutput, radar: &RadarNoiseConfig)
         scale * radar.elevation_sigma_deg,
         radar.azimuth_sigma_deg,
         radar.elevation_sigma_deg
-    )
+    )?;
+    // Beyond what the attenuation models, the Doppler fit is direction-calibrated.
+    let calibrated = out.scans.iter().filter(|s| s.value("direction_calibrated") == Some(1.0)).count();
+    if calibrated > 0 {
+        let scans = out.scans.len();
+        writeln!(
+            t,
+            "    direction-calibrated   {calibrated:>8} of {scans} scans' Doppler updates (docs/rio-models.md)"
+        )?;
+    }
+    Ok(())
 }
 
 /// Updates accepted (rejected) per scan stage, then per sensor stage.
@@ -196,7 +206,42 @@ fn write_updates(t: &mut String, out: &RunOutput) -> std::fmt::Result {
 
 #[cfg(test)]
 mod tests {
-    use super::call_time;
+    use super::{call_time, write_learnt_noise};
+    use rio::estimator::{ScanReport, StageReport};
+    use rio_batch::run::RunOutput;
+
+    /// A run of `scans` scans, the last `calibrated` of them direction-calibrated.
+    fn run(scans: usize, calibrated: usize) -> RunOutput {
+        let scan = |k: usize| {
+            let mut doppler = StageReport::new("doppler");
+            doppler.set("learnt_doppler_sigma", 0.05);
+            doppler.set("learnt_angle_scale", 3.0);
+            doppler.set("direction_calibrated", if k + calibrated >= scans { 1.0 } else { 0.0 });
+            ScanReport { stages: vec![doppler], ..ScanReport::default() }
+        };
+        RunOutput {
+            estimates: Vec::new(),
+            scans: (0..scans).map(scan).collect(),
+            samples: Vec::new(),
+            final_extrinsics: sensors::Extrinsics::identity(),
+            final_extrinsics_sigmas: None,
+            imu_steps: 0,
+            wall_s: 0.0,
+            timing: Default::default(),
+            warnings: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_scans_handed_over_to_the_direction_calibrated_update_are_counted() {
+        let radar = rio::config::RadarNoiseConfig::default();
+        let mut t = String::new();
+        write_learnt_noise(&mut t, &run(10, 7), &radar).unwrap();
+        assert!(t.contains("direction-calibrated          7 of 10 scans"), "{t}");
+        let mut none = String::new();
+        write_learnt_noise(&mut none, &run(10, 0), &radar).unwrap();
+        assert!(none.contains("angular noise") && !none.contains("direction-calibrated"), "{none}");
+    }
 
     #[test]
     fn short_calls_print_in_microseconds() {
