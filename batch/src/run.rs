@@ -129,8 +129,9 @@ pub struct RunOutput {
     /// What each sensor-stage sample (the barometer's) did.
     pub samples: Vec<SampleReport>,
     pub final_extrinsics: Extrinsics,
-    /// The filter's standard deviations of the final extrinsics per axis (translation m,
-    /// rotation rad, in the radar frame's axes), None when they were not estimated.
+    /// The filter's standard deviations of the final extrinsics per axis: translation (m,
+    /// along the IMU's axes) and rotation (rad, about the radar's axes, those of its right
+    /// perturbation); None when they were not estimated.
     pub final_extrinsics_sigmas: Option<(Vector3<f64>, Vector3<f64>)>,
     pub imu_steps: usize,
     /// Wall time of the whole run, seconds.
@@ -139,6 +140,23 @@ pub struct RunOutput {
     pub timing: EstimatorTiming,
     /// The estimator's warnings about the input streams (the scans' are in `scans`).
     pub warnings: Vec<EstimatorWarning>,
+}
+
+impl RunOutput {
+    /// Nothing produced yet, the extrinsics at `extrinsics`.
+    pub fn starting_at(extrinsics: Extrinsics) -> Self {
+        RunOutput {
+            estimates: Vec::new(),
+            scans: Vec::new(),
+            samples: Vec::new(),
+            final_extrinsics: extrinsics,
+            final_extrinsics_sigmas: None,
+            imu_steps: 0,
+            wall_s: 0.0,
+            timing: EstimatorTiming::default(),
+            warnings: Vec::new(),
+        }
+    }
 }
 
 /// Runs the estimator over `records` (time-ordered), starting at `start`, with the
@@ -182,17 +200,7 @@ pub fn run_with_hooks(
     // `[online] max_scan_delay_s = 0` its output is the filter's own state.
     let mut est = OnlineEstimator::new(config.clone(), &init, first_imu, extrinsics)?;
     est.filter_mut().started_at_rest(&rest);
-    let mut out = RunOutput {
-        estimates: Vec::new(),
-        scans: Vec::new(),
-        samples: Vec::new(),
-        final_extrinsics: *extrinsics,
-        final_extrinsics_sigmas: None,
-        imu_steps: 0,
-        wall_s: 0.0,
-        timing: EstimatorTiming::default(),
-        warnings: Vec::new(),
-    };
+    let mut out = RunOutput::starting_at(*extrinsics);
     // The recording is all there: each scan goes to the estimator as early as its
     // measurement may lie before its stamp (`[time_offset]`), and waits there until the
     // IMU reaches its measurement time.

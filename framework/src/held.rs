@@ -18,10 +18,12 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, MatRef, Par};
 use nalgebra::DMatrix;
 
-/// One held block: its id and the projector `I − D (DᵀD)⁻¹ Dᵀ` (DOF × DOF).
+/// One held block: its id, how many directions are held, and the projector
+/// `I − D (DᵀD)⁻¹ Dᵀ` (DOF × DOF).
 #[derive(Clone, Debug)]
 pub(crate) struct HeldBlock {
     pub(crate) block: AnyBlockId,
+    pub(crate) directions: usize,
     pub(crate) projector: DMatrix<f64>,
 }
 
@@ -52,7 +54,7 @@ impl Filter {
         };
         let projector = DMatrix::identity(range.len(), range.len()) - directions * inverse * directions.transpose();
         self.held.retain(|h| h.block != id);
-        self.held.push(HeldBlock { block: id, projector });
+        self.held.push(HeldBlock { block: id, directions: directions.ncols(), projector });
         Ok(())
     }
 
@@ -63,7 +65,7 @@ impl Filter {
 
     /// The blocks whose directions are held, with the number of directions each.
     pub fn held_directions(&self) -> Vec<(AnyBlockId, usize)> {
-        self.held.iter().map(|h| (h.block, h.projector.nrows() - h.projector.trace().round() as usize)).collect()
+        self.held.iter().map(|h| (h.block, h.directions)).collect()
     }
 
     /// Projects the held blocks' columns of the compact Jacobian `h`, whose column `c`

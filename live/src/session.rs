@@ -87,23 +87,14 @@ pub fn run_session<S: PacketSink>(
         config.estimator.online.max_scan_delay_s = DEFAULT_SCAN_DELAY_S;
     }
     let began = Instant::now();
+    let out = RunOutput::starting_at(config.extrinsics);
     let mut s = Session {
         config,
         clock,
         ap_clock: AutopilotClock::new(),
         stage: Stage::Waiting { imu: Vec::new(), why: None },
         bridge,
-        out: RunOutput {
-            estimates: Vec::new(),
-            scans: Vec::new(),
-            samples: Vec::new(),
-            final_extrinsics: Extrinsics::default(),
-            final_extrinsics_sigmas: None,
-            imu_steps: 0,
-            wall_s: 0.0,
-            timing: Default::default(),
-            warnings: Vec::new(),
-        },
+        out,
         next_record: None,
         newest_imu: None,
         imu_times: Window::default(),
@@ -116,7 +107,6 @@ pub fn run_session<S: PacketSink>(
         input_warnings: Vec::new(),
         scans_before_start: 0,
     };
-    s.out.final_extrinsics = s.config.extrinsics;
     let mut next_status = began + Duration::from_secs(1);
     while !stop.load(Ordering::Relaxed) && s.config.duration.is_none_or(|d| began.elapsed() < d) {
         match rx.recv_timeout(Duration::from_millis(100)) {

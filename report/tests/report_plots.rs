@@ -35,14 +35,8 @@ fn estimate(k: usize, sigma: f64) -> Estimate {
 fn run(n: usize, sigma: f64) -> RunOutput {
     RunOutput {
         estimates: (0..n).map(|k| estimate(k, sigma)).collect(),
-        scans: Vec::new(),
-        samples: Vec::new(),
-        final_extrinsics: Extrinsics::identity(),
-        final_extrinsics_sigmas: None,
         imu_steps: n,
-        wall_s: 0.0,
-        timing: Default::default(),
-        warnings: Vec::new(),
+        ..RunOutput::starting_at(Extrinsics::identity())
     }
 }
 

@@ -219,17 +219,7 @@ mod tests {
             doppler.set("direction_calibrated", if k + calibrated >= scans { 1.0 } else { 0.0 });
             ScanReport { stages: vec![doppler], ..ScanReport::default() }
         };
-        RunOutput {
-            estimates: Vec::new(),
-            scans: (0..scans).map(scan).collect(),
-            samples: Vec::new(),
-            final_extrinsics: sensors::Extrinsics::identity(),
-            final_extrinsics_sigmas: None,
-            imu_steps: 0,
-            wall_s: 0.0,
-            timing: Default::default(),
-            warnings: Vec::new(),
-        }
+        RunOutput { scans: (0..scans).map(scan).collect(), ..RunOutput::starting_at(sensors::Extrinsics::identity()) }
     }
 
     #[test]
