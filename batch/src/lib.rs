@@ -6,6 +6,7 @@
 pub mod estimator_noise;
 pub mod matched;
 pub mod montecarlo;
+pub mod rerun;
 pub mod run;
 
 pub use estimator_noise::EstimatorNoise;

@@ -1,6 +1,7 @@
 //! Running the estimator over a time-ordered stream of records, with what the
 //! summary, the metrics and the plots need.
 
+use crate::rerun::{CalibrationDeparture, CalibrationPass};
 use eskf::Time;
 use nalgebra::Vector3;
 use rio::estimator::{EstimatorTiming, SampleReport};
@@ -140,6 +141,9 @@ pub struct RunOutput {
     pub timing: EstimatorTiming,
     /// The estimator's warnings about the input streams (the scans' are in `scans`).
     pub warnings: Vec<EstimatorWarning>,
+    /// Each run of the recording, the last one's output being this (more than one where
+    /// the calibration was far from its prior: [`crate::rerun`]; a live session has one).
+    pub passes: Vec<CalibrationPass>,
 }
 
 impl RunOutput {
@@ -155,6 +159,7 @@ impl RunOutput {
             wall_s: 0.0,
             timing: EstimatorTiming::default(),
             warnings: Vec::new(),
+            passes: Vec::new(),
         }
     }
 }
@@ -186,7 +191,42 @@ pub fn run_with_progress(
 
 /// [`run_with_progress`], also calling `on_estimate` with each estimate as soon as it is made
 /// (the MAVLink bridge streams them while the run goes).
+///
+/// When the calibration a run learns lies beyond its prior (`calibration.rerun_beyond_probability`),
+/// the recording is run again from the learnt calibration, up to `calibration.max_reruns`
+/// times ([`crate::rerun`]); the output is the last run's, and [`RunOutput::passes`] says
+/// where each started and how far it moved. `on_estimate` sees every run's estimates: a
+/// caller that streams them sets `max_reruns` to 0.
 pub fn run_with_hooks(
+    records: &[Record],
+    config: &RioConfig,
+    extrinsics: &Extrinsics,
+    start: Start,
+    progress: &mut dyn FnMut(usize),
+    on_estimate: &mut dyn FnMut(&Estimate),
+) -> Result<RunOutput, RunError> {
+    let began = Instant::now();
+    let calibration = &config.calibration;
+    let mut passes = Vec::new();
+    let mut from = *extrinsics;
+    loop {
+        let mut out = run_pass(records, config, &from, start, progress, on_estimate)?;
+        let departure = CalibrationDeparture::between(&from, &out.final_extrinsics, calibration);
+        passes.push(CalibrationPass { start: from, departure });
+        let again = calibration.estimate
+            && departure.beyond(calibration.rerun_beyond_probability)
+            && passes.len() <= calibration.max_reruns;
+        if !again {
+            out.passes = passes;
+            out.wall_s = began.elapsed().as_secs_f64();
+            return Ok(out);
+        }
+        from = out.final_extrinsics;
+    }
+}
+
+/// One run over `records` from the extrinsics `extrinsics`.
+fn run_pass(
     records: &[Record],
     config: &RioConfig,
     extrinsics: &Extrinsics,

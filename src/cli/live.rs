@@ -6,6 +6,7 @@ use super::error::{CliError, CliResult};
 use super::output::{create_dir, write_outputs};
 use super::reports::{write_reports, ReportInputs};
 use clap::Args;
+use rio::config::CalibrationConfig;
 use rio::RioConfig;
 use rio_batch::run::RunOutput;
 use rio_live::{radar, run_session, AutopilotLink, HostClock, RadarInput, SessionConfig, SessionOutcome, Status};
@@ -122,6 +123,7 @@ pub fn live_command(args: &LiveArgs) -> CliResult<()> {
     let autopilot_thread = rio_live::autopilot::spawn(&args.imu, args.mavlink_sysid, clock, tx, stop.clone())
         .map_err(|e| CliError::input(format!("--imu: {e}")))?;
 
+    let calibration = estimator.calibration.clone();
     let config = SessionConfig { estimator, extrinsics, record_rate_hz: args.rate, duration };
     let mut printer = StatusPrinter::new();
     let outcome = run_session(config, clock, rx, &stop, bridge.as_mut(), &mut |s| printer.print(s));
@@ -129,7 +131,7 @@ pub fn live_command(args: &LiveArgs) -> CliResult<()> {
     printer.done();
     let _ = (radar_thread.join(), autopilot_thread.join());
     let outcome = outcome.map_err(|e| CliError::internal(format!("estimator: {e}")))?;
-    write_live_output(args, &outcome, bridge.as_ref())
+    write_live_output(args, &calibration, &outcome, bridge.as_ref())
 }
 
 fn radar_input(args: &LiveArgs) -> CliResult<RadarInput> {
@@ -166,8 +168,13 @@ fn open_bridge(endpoint: &Endpoint, args: &LiveArgs) -> CliResult<Bridge<UdpSink
 }
 
 /// The output folder of the session, as `rio run` writes it (without ground truth).
-fn write_live_output(args: &LiveArgs, outcome: &SessionOutcome, bridge: Option<&Bridge<UdpSink>>) -> CliResult<()> {
-    let text = live_summary(args, outcome, bridge);
+fn write_live_output(
+    args: &LiveArgs,
+    calibration: &CalibrationConfig,
+    outcome: &SessionOutcome,
+    bridge: Option<&Bridge<UdpSink>>,
+) -> CliResult<()> {
+    let text = live_summary(args, calibration, outcome, bridge);
     let Some(run) = &outcome.run else {
         std::fs::write(args.out.join(super::reports::SUMMARY_FILE), &text)
             .map_err(|e| CliError::input(format!("{}: cannot write: {e}", args.out.display())))?;
@@ -192,7 +199,12 @@ fn warning_lines(outcome: &SessionOutcome, run: &RunOutput) -> Vec<String> {
     inputs.chain(run.warnings.iter().map(ToString::to_string)).collect()
 }
 
-fn live_summary(args: &LiveArgs, outcome: &SessionOutcome, bridge: Option<&Bridge<UdpSink>>) -> String {
+fn live_summary(
+    args: &LiveArgs,
+    calibration: &CalibrationConfig,
+    outcome: &SessionOutcome,
+    bridge: Option<&Bridge<UdpSink>>,
+) -> String {
     let mut s = format!("rio live: radar {} and autopilot {}\n", args.radar, args.imu);
     s.push_str(&format!("  last status: {}\n", outcome.status.line(400)));
     if let Some(run) = &outcome.run {
@@ -208,6 +220,17 @@ fn live_summary(args: &LiveArgs, outcome: &SessionOutcome, bridge: Option<&Bridg
             "  final extrinsics: t = [{:.3}, {:.3}, {:.3}] m, q (xyzw) = [{:.4}, {:.4}, {:.4}, {:.4}]\n",
             t.x, t.y, t.z, e.rotation.i, e.rotation.j, e.rotation.k, e.rotation.w
         ));
+        if let Some(d) =
+            run.passes.first().map(|p| p.departure).filter(|d| d.beyond(calibration.rerun_beyond_probability))
+        {
+            s.push_str(&format!(
+                "  the calibration moved {:.3} m {:.2} deg, beyond its prior (χ² {:.1} in its σ): start the next flight from {}\n",
+                d.translation_m,
+                d.rotation_deg,
+                d.statistic,
+                args.out.join("calibration.toml").display()
+            ));
+        }
         let warnings = warning_lines(outcome, run);
         for w in warnings.iter().take(5) {
             s.push_str(&format!("  warning: {w}\n"));

@@ -94,6 +94,10 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
         Some(endpoint) => Some(open_bridge(endpoint, &args.mavlink)?),
         None => None,
     };
+    if bridge.is_some() {
+        // The estimates stream as the run goes: a second run would stream the flight again.
+        config.calibration.max_reruns = 0;
+    }
     create_dir(&args.out)?;
 
     let mut gyro = GyroCursor::new(&input.records);

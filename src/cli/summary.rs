@@ -33,6 +33,30 @@ pub struct SummaryInput<'a> {
     pub out: &'a RunOutput,
 }
 
+/// Where the recording was run again from the calibration it taught (rio_batch::rerun).
+fn write_passes(t: &mut String, out: &RunOutput) -> std::fmt::Result {
+    if out.passes.len() < 2 {
+        return Ok(());
+    }
+    writeln!(
+        t,
+        "    calibration runs: the first moved it beyond its prior, so the recording ran again from what it learnt"
+    )?;
+    for (k, pass) in out.passes.iter().enumerate() {
+        let d = pass.departure;
+        let label = match k + 1 == out.passes.len() {
+            true => format!("run {} (this output)", k + 1),
+            false => format!("run {} moved it", k + 1),
+        };
+        let chi2 = match k {
+            0 => format!("χ² {:.1} in the prior's σ", d.statistic),
+            _ => format!("χ² {:.1}", d.statistic),
+        };
+        writeln!(t, "      {label:<22}{:>7.3} m   {:>6.2} deg   ({chi2})", d.translation_m, d.rotation_deg)?;
+    }
+    Ok(())
+}
+
 /// The summary as text (ending in a newline).
 pub fn summary(s: &SummaryInput) -> String {
     let mut t = String::new();
@@ -103,6 +127,7 @@ fn write_summary(t: &mut String, s: &SummaryInput) -> std::fmt::Result {
             cm.x, cm.y, cm.z, deg.x, deg.y, deg.z
         )?;
     }
+    write_passes(t, out)?;
     if let (Some(why), Some(last)) = (s.time_offset, out.scans.last()) {
         let (offset, sigma) = (last.time_offset_s * 1e3, last.time_offset_sigma_s * 1e3);
         writeln!(t, "    radar time offset      {offset:>8.1} ms    σ {sigma:.1} ms ({why})")?;
@@ -114,9 +139,13 @@ fn write_summary(t: &mut String, s: &SummaryInput) -> std::fmt::Result {
     writeln!(t, "    {:<22} {:>8.2} s", s.prepare.0, s.prepare.1)?;
     writeln!(
         t,
-        "    estimator              {:>8.2} s   real-time factor {:.0}x",
+        "    estimator              {:>8.2} s   real-time factor {:.0}x{}",
         out.wall_s,
-        s.duration_s / out.wall_s.max(1e-9)
+        s.duration_s / out.wall_s.max(1e-9),
+        match out.passes.len() {
+            0 | 1 => String::new(),
+            n => format!(" ({n} runs of the recording)"),
+        }
     )?;
     write_spread(t, "per radar scan", rio_batch::run::spread_of(&out.timing.radar_scan, 1e3), "ms", 3)?;
     write_spread(t, "per IMU propagation", rio_batch::run::spread_of(&out.timing.imu_propagation, 1e6), "us", 2)?;

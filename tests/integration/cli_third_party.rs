@@ -128,15 +128,24 @@ fn the_defaults_track_the_noise_free_flight_as_they_track_a_noisy_one() {
 }
 
 #[test]
-fn an_unknown_noisier_radar_keeps_its_doppler_points() {
+fn an_unknown_noisier_radar_with_its_calibration_far_off_is_tracked_on_the_defaults() {
     let Some(dataset) = shared("flight-b") else { return };
     // flight-b: noise not given (about twice the defaults' angular noise), 10 Hz, faster,
     // the calibration off by up to 25 cm and 15°, with its barometer. Measured on the
-    // defaults: 0.52 % final drift, SE(3) ATE 0.16 m, calibration 2.7 cm and 4.7° off,
-    // 3.1 % of the Doppler points rejected (48 % before the noise was learnt from the data).
+    // defaults: 0.31 % final drift, SE(3) ATE 0.087 m, calibration 6.6 cm and 1.46° off
+    // after the run again from the calibration the first run learnt (that one: 0.36 %,
+    // 0.15 m, 2.7 cm and 4.7°), 3.1 % of the Doppler points rejected (48 % before the
+    // noise was learnt from the data).
     let out = run(&without_ground_truth(&dataset, "b"), None, "b");
     let m = evaluate(&out, &dataset);
-    let drift = metric(&m, "final_drift_percent");
+    let (drift, ate) = (metric(&m, "final_drift_percent"), metric(&m, "ate_rmse_se3_m"));
+    let summary = std::fs::read_to_string(out.join("summary.txt")).unwrap();
+    assert!(summary.contains("ran again from what it learnt"), "{summary}");
+    let learnt = sensors::io::read_calibration(out.join("calibration.toml")).unwrap();
+    let truth = sensors::io::read_calibration(dataset.join("calibration_true.toml")).unwrap();
+    let rotation_deg = learnt.rotation.angle_to(&truth.rotation).to_degrees();
+    eprintln!("flight-b, defaults: SE(3) ATE {ate:.3} m, calibration rotation {rotation_deg:.2} deg off");
+    assert!(ate < 0.12 && rotation_deg < 2.0, "SE(3) ATE {ate} m, calibration {rotation_deg} deg off");
     let scans = out.join("scans.csv");
     let accepted: f64 = column(&scans, "doppler_accepted").iter().sum();
     let rejected: f64 = column(&scans, "doppler_rejected").iter().sum();

@@ -347,11 +347,27 @@ pub struct CalibrationConfig {
     pub translation_sigma_m: f64,
     /// Prior σ of the rotation per axis, degrees. Default 3.
     pub rotation_sigma_deg: f64,
+    /// `rio run` runs the recording again from the calibration it learnt when that lies
+    /// beyond this prior: when its change from where the run started, in the prior's σ,
+    /// exceeds the χ² quantile of this probability (6 degrees of freedom). The EKF
+    /// linearises about the calibration it starts from: from one far outside its prior it
+    /// can settle confidently wrong, and the same data from the learnt calibration do not
+    /// (docs/rio.md, "A calibration far from its prior"). Default 0.999 (χ² 22.5);
+    /// 1 never runs again.
+    pub rerun_beyond_probability: f64,
+    /// At most this many runs after the first. Default 2.
+    pub max_reruns: usize,
 }
 
 impl Default for CalibrationConfig {
     fn default() -> Self {
-        CalibrationConfig { estimate: true, translation_sigma_m: 0.05, rotation_sigma_deg: 3.0 }
+        CalibrationConfig {
+            estimate: true,
+            translation_sigma_m: 0.05,
+            rotation_sigma_deg: 3.0,
+            rerun_beyond_probability: 0.999,
+            max_reruns: 2,
+        }
     }
 }
 

@@ -85,6 +85,7 @@ impl RioConfig {
         if self.calibration.estimate {
             c.positive("calibration.translation_sigma_m", self.calibration.translation_sigma_m);
             c.positive("calibration.rotation_sigma_deg", self.calibration.rotation_sigma_deg);
+            c.probability("calibration.rerun_beyond_probability", self.calibration.rerun_beyond_probability);
         }
         let t = &self.time_offset;
         c.test("time_offset.initial_s", t.initial_s, t.initial_s.is_finite(), "finite");

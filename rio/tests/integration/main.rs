@@ -3,6 +3,7 @@
 //! Run one file's tests with `cargo test --test integration <module>::`.
 
 mod calibration_convergence;
+mod calibration_rerun;
 mod corridor_barometer;
 mod doppler_lockout;
 mod doppler_ransac;
