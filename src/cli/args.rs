@@ -77,6 +77,7 @@ Examples:
   rio montecarlo --runs 3 --config short.toml   e.g. scenario = \"random\", [random_flight] flight_s = 10
   rio montecarlo --noise-scale 0.5,1,2,3        the same seeds with the sensors 0.5 to 3 times as noisy
   rio montecarlo --noise-scale 1,2 --calibration-offset 0.4,20   does online calibration converge?
+  rio montecarlo --calibration-offset 0.2,10 --configured-calibration-prior   ...when nobody said it was off?
   rio montecarlo --matched-noise                the consistency reference: the estimator told the noise
 
 The estimator runs on its defaults (RioConfig::default(), or --estimator-config), told only
@@ -122,10 +123,16 @@ pub struct MontecarloArgs {
     pub noise_scale: Vec<f64>,
     /// Start every run's extrinsics M metres and DEG degrees per axis off the truth (as
     /// rio/tests/integration/calibration_convergence.rs: translation minus (M, M, M), rotation by Euler
-    /// angles (DEG, DEG, DEG)), the calibration prior loosened to σ = M and DEG.
+    /// angles (DEG, DEG, DEG)), the calibration prior loosened to σ = M and DEG (unless
+    /// --configured-calibration-prior).
     /// Default: start at the true extrinsics.
     #[arg(long, value_name = "M,DEG", value_parser = parse_calibration_offset)]
     pub calibration_offset: Option<rio_batch::montecarlo::CalibrationOffset>,
+    /// With --calibration-offset: keep the configured calibration prior instead of loosening
+    /// it, as for a user who does not know their calibration.toml is off (a run whose
+    /// calibration moves beyond the prior is repeated from the calibration it learnt).
+    #[arg(long, requires = "calibration_offset")]
+    pub configured_calibration_prior: bool,
     /// Output folder for montecarlo.json, montecarlo_nees.csv and the plots.
     #[arg(long, value_name = "DIR", default_value = DEFAULT_MONTECARLO_OUT)]
     pub out: PathBuf,

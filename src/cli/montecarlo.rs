@@ -49,7 +49,10 @@ pub fn montecarlo_command(args: &MontecarloArgs) -> CliResult<()> {
         variants: if args.ablations { ABLATIONS.to_vec() } else { vec![Ablation::Full] },
         estimator_noise: EstimatorNoise::matched_if(args.matched_noise),
         noise_scales: if args.noise_scale.is_empty() { vec![1.0] } else { args.noise_scale.clone() },
-        calibration_offset: args.calibration_offset,
+        calibration_offset: match args.configured_calibration_prior {
+            true => args.calibration_offset.map(|o| o.with_configured_prior()),
+            false => args.calibration_offset,
+        },
         ..MonteCarloConfig::default()
     };
     create_dir(&args.out)?;

@@ -140,10 +140,12 @@ fn a_calibration_offset_starts_every_run_off_the_truth() {
     let o = rio(&[&args[..], &["--estimator-config", "fixed.toml"]].concat(), &dir);
     let text = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(0), "{text}\n{}", String::from_utf8_lossy(&o.stderr));
-    assert!(text.contains("initial calibration: 0.2 m and 10 deg per axis off the truth"), "{text}");
+    let line = "initial calibration: 0.2 m and 10 deg per axis off the truth, the prior loosened to match";
+    assert!(text.contains(line), "{text}");
     assert!(text.contains("estimator settings: fixed.toml"), "{text}");
     let j = json(&dir.join("rio-montecarlo").join("montecarlo.json"));
-    assert_eq!(j["calibration_offset"], serde_json::json!({ "translation_m": 0.2, "rotation_deg": 10.0 }));
+    let offset = serde_json::json!({ "translation_m": 0.2, "rotation_deg": 10.0, "prior_loosened": true });
+    assert_eq!(j["calibration_offset"], offset);
     let m = &j["per_run"][0]["metrics"];
     let t = m["calibration_translation_error_m"].as_f64().unwrap();
     assert!((t - 0.2 * 3f64.sqrt()).abs() < 1e-9, "translation error {t} m");
@@ -151,6 +153,18 @@ fn a_calibration_offset_starts_every_run_off_the_truth() {
     let angle = nalgebra::UnitQuaternion::from_euler_angles(off, off, off).angle().to_degrees();
     let r = m["calibration_rotation_error_deg"].as_f64().unwrap();
     assert!((r - angle).abs() < 1e-6, "rotation error {r} deg, offset {angle} deg");
+    // The prior kept as configured, as for a user who does not know the offset.
+    let kept = rio(&[&args[..], &["--configured-calibration-prior", "--out", "kept"]].concat(), &dir);
+    let text = String::from_utf8_lossy(&kept.stdout);
+    assert_eq!(
+        kept.status.code(),
+        Some(0),
+        "{text}
+{}",
+        String::from_utf8_lossy(&kept.stderr)
+    );
+    assert!(text.contains("per axis off the truth, the prior as configured"), "{text}");
+    assert_eq!(json(&dir.join("kept/montecarlo.json"))["calibration_offset"]["prior_loosened"], false);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -198,6 +212,7 @@ fn bad_arguments_exit_2() {
         &["montecarlo", "--calibration-offset", "0.4"],
         &["montecarlo", "--calibration-offset", "a,b"],
         &["montecarlo", "--calibration-offset", "0.1,95"],
+        &["montecarlo", "--configured-calibration-prior"],
     ] {
         let o = rio(args, &dir);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));

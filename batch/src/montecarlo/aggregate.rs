@@ -266,8 +266,13 @@ impl MonteCarloReport {
         if let Some(o) = &self.calibration_offset {
             let _ = writeln!(
                 s,
-                "  initial calibration: {} m and {} deg per axis off the truth",
-                o.translation_m, o.rotation_deg
+                "  initial calibration: {} m and {} deg per axis off the truth, {}",
+                o.translation_m,
+                o.rotation_deg,
+                match o.prior_loosened {
+                    true => "the prior loosened to match",
+                    false => "the prior as configured",
+                }
             );
         }
         for v in &self.variants {

@@ -13,6 +13,11 @@ use serde::Serialize;
 pub struct CalibrationOffset {
     pub translation_m: f64,
     pub rotation_deg: f64,
+    /// The calibration prior loosened to the offset, as a user who knows their calibration
+    /// is that uncertain sets it (the default); false keeps the configured prior, as for a
+    /// user who does not know calibration.toml is off (`rio run` then runs again from the
+    /// calibration learnt: rio_batch::rerun).
+    pub prior_loosened: bool,
 }
 
 /// An offset that is not two finite, non-negative numbers (or a rotation of 90° or more,
@@ -35,7 +40,12 @@ impl CalibrationOffset {
         if !(rotation_deg.is_finite() && (0.0..90.0).contains(&rotation_deg)) {
             return Err(BadCalibrationOffset::Rotation(rotation_deg));
         }
-        Ok(CalibrationOffset { translation_m, rotation_deg })
+        Ok(CalibrationOffset { translation_m, rotation_deg, prior_loosened: true })
+    }
+
+    /// The same offset with the configured calibration prior kept.
+    pub fn with_configured_prior(self) -> Self {
+        CalibrationOffset { prior_loosened: false, ..self }
     }
 
     /// The truth moved by the offset, in the direction of rio/tests/integration/calibration_convergence.rs:
@@ -51,8 +61,12 @@ impl CalibrationOffset {
     }
 
     /// `config` with its calibration prior loosened to the offset (σ = M and DEG per axis, as
-    /// the convergence test sets it), never tightened below the configured σ.
+    /// the convergence test sets it), never tightened below the configured σ; `config` as it
+    /// is where the prior is kept.
     pub fn loosen_prior(&self, mut config: RioConfig) -> RioConfig {
+        if !self.prior_loosened {
+            return config;
+        }
         let c = &mut config.calibration;
         c.translation_sigma_m = c.translation_sigma_m.max(self.translation_m);
         c.rotation_sigma_deg = c.rotation_sigma_deg.max(self.rotation_deg);
@@ -79,7 +93,7 @@ mod tests {
     #[test]
     fn parses_and_moves_the_truth_as_the_convergence_test() {
         let o: CalibrationOffset = "0.4, 20".parse().unwrap();
-        assert_eq!(o, CalibrationOffset { translation_m: 0.4, rotation_deg: 20.0 });
+        assert_eq!(o, CalibrationOffset { translation_m: 0.4, rotation_deg: 20.0, prior_loosened: true });
         let truth = Extrinsics { translation: Vector3::new(0.1, 0.0, -0.05), rotation: UnitQuaternion::identity() };
         let start = o.apply(&truth);
         assert!((start.translation - Vector3::new(-0.3, -0.4, -0.45)).norm() < 1e-12);
@@ -102,5 +116,8 @@ mod tests {
             (small.calibration.translation_sigma_m, small.calibration.rotation_sigma_deg),
             (d.translation_sigma_m, d.rotation_sigma_deg)
         );
+        let kept =
+            CalibrationOffset::new(0.4, 20.0).unwrap().with_configured_prior().loosen_prior(RioConfig::default());
+        assert_eq!(kept.calibration, d);
     }
 }

@@ -30,8 +30,8 @@ pub struct MonteCarloConfig {
     /// The simulated sensors' noise is `sim`'s times each of these (sim::scale_sensor_noise);
     /// `[1.0]` runs `sim` as it is.
     pub noise_scales: Vec<f64>,
-    /// Start the estimator's extrinsics this far off the truth, with the prior loosened to
-    /// match; `None` starts at the truth.
+    /// Start the estimator's extrinsics this far off the truth (with the prior loosened to
+    /// match, unless the offset keeps it); `None` starts at the truth.
     pub calibration_offset: Option<CalibrationOffset>,
 }
 
