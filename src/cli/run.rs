@@ -107,7 +107,14 @@ pub fn run_command(args: &RunArgs) -> CliResult<()> {
         &config,
         &input.initial_extrinsics,
         start,
-        &mut |done| bar.set_position(done as u64),
+        &mut |done| {
+            if done == 0 && bar.position() > 0 {
+                // A run again from the calibration the first one learnt (rio_batch::rerun).
+                bar.set_message("running again from the calibration learnt ");
+                bar.reset_eta();
+            }
+            bar.set_position(done as u64)
+        },
         &mut |e| {
             if let Some(b) = bridge.as_mut() {
                 b.on_estimate(e, gyro.gyro_at(e.t));
