@@ -355,7 +355,7 @@ pub struct CalibrationConfig {
     /// (docs/rio.md, "A calibration far from its prior"). Default 0.999 (χ² 22.5);
     /// 1 never runs again.
     pub rerun_beyond_probability: f64,
-    /// At most this many runs after the first. Default 2.
+    /// At most this many runs after the first (0 to 10). Default 2.
     pub max_reruns: usize,
 }
 

@@ -86,6 +86,8 @@ impl RioConfig {
             c.positive("calibration.translation_sigma_m", self.calibration.translation_sigma_m);
             c.positive("calibration.rotation_sigma_deg", self.calibration.rotation_sigma_deg);
             c.probability("calibration.rerun_beyond_probability", self.calibration.rerun_beyond_probability);
+            let reruns = self.calibration.max_reruns;
+            c.test("calibration.max_reruns", reruns as f64, reruns <= 10, "at most 10 (each is a whole run again)");
         }
         let t = &self.time_offset;
         c.test("time_offset.initial_s", t.initial_s, t.initial_s.is_finite(), "finite");
@@ -140,6 +142,13 @@ mod tests {
         let mut config = RioConfig::default();
         config.imu.gyro_noise_density = f64::NAN;
         assert_eq!(config.validate().unwrap_err().key, "imu.gyro_noise_density");
+
+        let mut config = RioConfig::default();
+        config.calibration.max_reruns = 100;
+        assert_eq!(config.validate().unwrap_err().key, "calibration.max_reruns");
+        config.calibration.max_reruns = 0;
+        config.calibration.rerun_beyond_probability = 1.5;
+        assert_eq!(config.validate().unwrap_err().key, "calibration.rerun_beyond_probability");
     }
 
     #[test]
