@@ -205,6 +205,8 @@ pub struct RunArgs {
 
     /// Initial radar-to-IMU extrinsics, a calibration.toml. Default: the recording's
     /// calibration.toml (in the dataset or ROS 2 bag directory, or beside the recording).
+    /// Where the run moves them beyond their prior ([calibration] in --config), the recording
+    /// runs again from the calibration learnt, and the summary says so.
     #[arg(long, value_name = "FILE")]
     pub calibration: Option<PathBuf>,
 
