@@ -142,7 +142,7 @@ pub struct RunOutput {
     /// The estimator's warnings about the input streams (the scans' are in `scans`).
     pub warnings: Vec<EstimatorWarning>,
     /// Each run of the recording, the last one's output being this (more than one where
-    /// the calibration was far from its prior: [`crate::rerun`]; a live session has one).
+    /// the calibration it started from was far off: [`crate::rerun`]; a live session has one).
     pub passes: Vec<CalibrationPass>,
 }
 
@@ -192,8 +192,9 @@ pub fn run_with_progress(
 /// [`run_with_progress`], also calling `on_estimate` with each estimate as soon as it is made
 /// (the MAVLink bridge streams them while the run goes).
 ///
-/// When the calibration a run learns lies beyond its prior (`calibration.rerun_beyond_probability`),
-/// the recording is run again from the learnt calibration, up to `calibration.max_reruns`
+/// When a run's data rule out the calibration it started from (measured in the σ it ends
+/// with: `calibration.rerun_beyond_probability`), the recording is run again from the
+/// learnt calibration, up to `calibration.max_reruns`
 /// times ([`crate::rerun`]); the output is the last run's, and [`RunOutput::passes`] says
 /// where each started and how far it moved. `on_estimate` sees every run's estimates: a
 /// caller that streams them sets `max_reruns` to 0.
@@ -211,7 +212,7 @@ pub fn run_with_hooks(
     let mut from = *extrinsics;
     loop {
         let mut out = run_pass(records, config, &from, start, progress, on_estimate)?;
-        let departure = CalibrationDeparture::between(&from, &out.final_extrinsics, calibration);
+        let departure = CalibrationDeparture::between(&from, &out.final_extrinsics, out.final_extrinsics_sigmas);
         passes.push(CalibrationPass { start: from, departure });
         let again = calibration.estimate
             && departure.beyond(calibration.rerun_beyond_probability)

@@ -229,7 +229,7 @@ impl<S: PacketSink> Session<'_, S> {
             self.out.timing = est.filter().timing().clone();
             self.out.warnings.extend(est.take_warnings());
             let (start, end) = (self.config.extrinsics, self.out.final_extrinsics);
-            let departure = CalibrationDeparture::between(&start, &end, &self.config.estimator.calibration);
+            let departure = CalibrationDeparture::between(&start, &end, self.out.final_extrinsics_sigmas);
             self.out.passes = vec![CalibrationPass { start, departure }];
         }
         self.out.wall_s = began.elapsed().as_secs_f64();

@@ -224,7 +224,7 @@ fn live_summary(
             run.passes.first().map(|p| p.departure).filter(|d| d.beyond(calibration.rerun_beyond_probability))
         {
             s.push_str(&format!(
-                "  the calibration moved {:.3} m {:.2} deg, beyond its prior (χ² {:.1} in its σ): start the next flight from {}\n",
+                "  the calibration moved {:.3} m {:.2} deg, ruling out the one it started from (χ² {:.1} in its σ at the end): start the next flight from {}\n",
                 d.translation_m,
                 d.rotation_deg,
                 d.statistic,

@@ -40,7 +40,7 @@ fn write_passes(t: &mut String, out: &RunOutput) -> std::fmt::Result {
     }
     writeln!(
         t,
-        "    calibration runs: the first moved it beyond its prior, so the recording ran again from what it learnt"
+        "    calibration runs: the first ruled out the calibration it started from, so the recording ran again from what it learnt"
     )?;
     for (k, pass) in out.passes.iter().enumerate() {
         let d = pass.departure;
@@ -49,7 +49,7 @@ fn write_passes(t: &mut String, out: &RunOutput) -> std::fmt::Result {
             false => format!("run {} moved it", k + 1),
         };
         let chi2 = match k {
-            0 => format!("χ² {:.1} in the prior's σ", d.statistic),
+            0 => format!("χ² {:.1} in the σ it ended with", d.statistic),
             _ => format!("χ² {:.1}", d.statistic),
         };
         writeln!(t, "      {label:<22}{:>7.3} m   {:>6.2} deg   ({chi2})", d.translation_m, d.rotation_deg)?;

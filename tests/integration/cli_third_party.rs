@@ -132,9 +132,9 @@ fn an_unknown_noisier_radar_with_its_calibration_far_off_is_tracked_on_the_defau
     let Some(dataset) = shared("flight-b") else { return };
     // flight-b: noise not given (about twice the defaults' angular noise), 10 Hz, faster,
     // the calibration off by up to 25 cm and 15°, with its barometer. Measured on the
-    // defaults: 0.31 % final drift, SE(3) ATE 0.087 m, calibration 6.6 cm and 1.46° off
-    // after the run again from the calibration the first run learnt (that one: 0.36 %,
-    // 0.15 m, 2.7 cm and 4.7°), 3.1 % of the Doppler points rejected (48 % before the
+    // defaults: 0.33 % final drift, SE(3) ATE 0.088 m, calibration 6.9 cm and 1.51° off
+    // after two runs again from the calibration the run before learnt (the first alone:
+    // 0.36 %, 0.15 m, 2.7 cm and 4.7°), 3.1 % of the Doppler points rejected (48 % before the
     // noise was learnt from the data).
     let out = run(&without_ground_truth(&dataset, "b"), None, "b");
     let m = evaluate(&out, &dataset);

@@ -1,6 +1,6 @@
-//! A calibration.toml far outside its prior (rio_batch::rerun): the first run learns the
-//! calibration but settles partly wrong, so `rio run` runs the recording again from what it
-//! learnt; a calibration within its prior runs once.
+//! A calibration.toml far off (rio_batch::rerun): the first run learns the calibration but
+//! settles partly wrong, and its data rule out where it started, so `rio run` runs the
+//! recording again from what it learnt; a calibration the data agree with runs once.
 
 use nalgebra::{UnitQuaternion, Vector3};
 use rio::RioConfig;
@@ -16,7 +16,7 @@ fn error(out: &RunOutput, truth: &Extrinsics) -> (f64, f64) {
 }
 
 #[test]
-fn a_calibration_far_off_its_prior_is_run_again_from_what_the_first_run_learnt() {
+fn a_calibration_far_off_is_run_again_from_what_the_first_run_learnt() {
     let sim = simulate(&SimConfig { seed: 1, ..SimConfig::default() }).unwrap();
     let truth = sim.extrinsics;
     // 20 cm and 10 degrees per axis off: 7 and 6 times the default prior's σ (5 cm, 3°).
@@ -58,7 +58,7 @@ fn a_calibration_far_off_its_prior_is_run_again_from_what_the_first_run_learnt()
 }
 
 #[test]
-fn a_calibration_within_its_prior_runs_once() {
+fn the_true_calibration_runs_once() {
     let sim = simulate(&SimConfig { seed: 2, ..SimConfig::default() }).unwrap();
     let config = EstimatorNoise::Defaults.apply(&sim.config, RioConfig::default());
     let begin = Start::Rest { reference: Some(sim.ground_truth[0]) };
