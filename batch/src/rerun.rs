@@ -10,6 +10,7 @@
 //! the run ends with, lies beyond the χ² quantile of `calibration.rerun_beyond_probability`.
 
 use nalgebra::Vector3;
+use rio::config::CalibrationConfig;
 use sensors::Extrinsics;
 
 /// How far a run's calibration moved from where it started, measured in the σ the run
@@ -51,6 +52,24 @@ impl CalibrationDeparture {
 pub struct CalibrationPass {
     pub start: Extrinsics,
     pub departure: CalibrationDeparture,
+    /// The departure is beyond `calibration.rerun_beyond_probability`: the run's data rule
+    /// its start out (whether or not the recording ran again).
+    pub ruled_out: bool,
+}
+
+impl CalibrationPass {
+    /// The run from `start` to `end` (`sigmas` the end's, as [`CalibrationDeparture::between`]),
+    /// judged by `calibration`.
+    pub fn judged(
+        start: Extrinsics,
+        end: &Extrinsics,
+        sigmas: Option<(Vector3<f64>, Vector3<f64>)>,
+        calibration: &CalibrationConfig,
+    ) -> Self {
+        let departure = CalibrationDeparture::between(&start, end, sigmas);
+        let ruled_out = calibration.estimate && departure.beyond(calibration.rerun_beyond_probability);
+        CalibrationPass { start, departure, ruled_out }
+    }
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! Running the estimator over a time-ordered stream of records, with what the
 //! summary, the metrics and the plots need.
 
-use crate::rerun::{CalibrationDeparture, CalibrationPass};
+use crate::rerun::CalibrationPass;
 use eskf::Time;
 use nalgebra::Vector3;
 use rio::estimator::{EstimatorTiming, SampleReport};
@@ -212,11 +212,9 @@ pub fn run_with_hooks(
     let mut from = *extrinsics;
     loop {
         let mut out = run_pass(records, config, &from, start, progress, on_estimate)?;
-        let departure = CalibrationDeparture::between(&from, &out.final_extrinsics, out.final_extrinsics_sigmas);
-        passes.push(CalibrationPass { start: from, departure });
-        let again = calibration.estimate
-            && departure.beyond(calibration.rerun_beyond_probability)
-            && passes.len() <= calibration.max_reruns;
+        let pass = CalibrationPass::judged(from, &out.final_extrinsics, out.final_extrinsics_sigmas, calibration);
+        passes.push(pass);
+        let again = pass.ruled_out && passes.len() <= calibration.max_reruns;
         if !again {
             out.passes = passes;
             out.wall_s = began.elapsed().as_secs_f64();

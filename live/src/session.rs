@@ -10,7 +10,7 @@ use super::event::{HostClock, InputWarning, LiveEvent};
 use super::status::{Phase, Status, Window};
 use eskf::Time;
 use rio::{OnlineEstimator, RioConfig};
-use rio_batch::rerun::{CalibrationDeparture, CalibrationPass};
+use rio_batch::rerun::CalibrationPass;
 use rio_batch::run::{start_from_rest, RestStart, RunOutput, REST_SEARCH_S};
 use rio_mavlink::clock::AutopilotClock;
 use rio_mavlink::udp::PacketSink;
@@ -228,9 +228,14 @@ impl<S: PacketSink> Session<'_, S> {
             self.out.final_extrinsics_sigmas = est.filter().extrinsics_sigmas();
             self.out.timing = est.filter().timing().clone();
             self.out.warnings.extend(est.take_warnings());
-            let (start, end) = (self.config.extrinsics, self.out.final_extrinsics);
-            let departure = CalibrationDeparture::between(&start, &end, self.out.final_extrinsics_sigmas);
-            self.out.passes = vec![CalibrationPass { start, departure }];
+            let (out, config) = (&mut self.out, &self.config);
+            let pass = CalibrationPass::judged(
+                config.extrinsics,
+                &out.final_extrinsics,
+                out.final_extrinsics_sigmas,
+                &config.estimator.calibration,
+            );
+            out.passes = vec![pass];
         }
         self.out.wall_s = began.elapsed().as_secs_f64();
         Ok(())

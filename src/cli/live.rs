@@ -6,7 +6,6 @@ use super::error::{CliError, CliResult};
 use super::output::{create_dir, write_outputs};
 use super::reports::{write_reports, ReportInputs};
 use clap::Args;
-use rio::config::CalibrationConfig;
 use rio::RioConfig;
 use rio_batch::run::RunOutput;
 use rio_live::{radar, run_session, AutopilotLink, HostClock, RadarInput, SessionConfig, SessionOutcome, Status};
@@ -123,7 +122,6 @@ pub fn live_command(args: &LiveArgs) -> CliResult<()> {
     let autopilot_thread = rio_live::autopilot::spawn(&args.imu, args.mavlink_sysid, clock, tx, stop.clone())
         .map_err(|e| CliError::input(format!("--imu: {e}")))?;
 
-    let calibration = estimator.calibration.clone();
     let config = SessionConfig { estimator, extrinsics, record_rate_hz: args.rate, duration };
     let mut printer = StatusPrinter::new();
     let outcome = run_session(config, clock, rx, &stop, bridge.as_mut(), &mut |s| printer.print(s));
@@ -131,7 +129,7 @@ pub fn live_command(args: &LiveArgs) -> CliResult<()> {
     printer.done();
     let _ = (radar_thread.join(), autopilot_thread.join());
     let outcome = outcome.map_err(|e| CliError::internal(format!("estimator: {e}")))?;
-    write_live_output(args, &calibration, &outcome, bridge.as_ref())
+    write_live_output(args, &outcome, bridge.as_ref())
 }
 
 fn radar_input(args: &LiveArgs) -> CliResult<RadarInput> {
@@ -168,13 +166,8 @@ fn open_bridge(endpoint: &Endpoint, args: &LiveArgs) -> CliResult<Bridge<UdpSink
 }
 
 /// The output folder of the session, as `rio run` writes it (without ground truth).
-fn write_live_output(
-    args: &LiveArgs,
-    calibration: &CalibrationConfig,
-    outcome: &SessionOutcome,
-    bridge: Option<&Bridge<UdpSink>>,
-) -> CliResult<()> {
-    let text = live_summary(args, calibration, outcome, bridge);
+fn write_live_output(args: &LiveArgs, outcome: &SessionOutcome, bridge: Option<&Bridge<UdpSink>>) -> CliResult<()> {
+    let text = live_summary(args, outcome, bridge);
     let Some(run) = &outcome.run else {
         std::fs::write(args.out.join(super::reports::SUMMARY_FILE), &text)
             .map_err(|e| CliError::input(format!("{}: cannot write: {e}", args.out.display())))?;
@@ -199,12 +192,7 @@ fn warning_lines(outcome: &SessionOutcome, run: &RunOutput) -> Vec<String> {
     inputs.chain(run.warnings.iter().map(ToString::to_string)).collect()
 }
 
-fn live_summary(
-    args: &LiveArgs,
-    calibration: &CalibrationConfig,
-    outcome: &SessionOutcome,
-    bridge: Option<&Bridge<UdpSink>>,
-) -> String {
+fn live_summary(args: &LiveArgs, outcome: &SessionOutcome, bridge: Option<&Bridge<UdpSink>>) -> String {
     let mut s = format!("rio live: radar {} and autopilot {}\n", args.radar, args.imu);
     s.push_str(&format!("  last status: {}\n", outcome.status.line(400)));
     if let Some(run) = &outcome.run {
@@ -220,9 +208,7 @@ fn live_summary(
             "  final extrinsics: t = [{:.3}, {:.3}, {:.3}] m, q (xyzw) = [{:.4}, {:.4}, {:.4}, {:.4}]\n",
             t.x, t.y, t.z, e.rotation.i, e.rotation.j, e.rotation.k, e.rotation.w
         ));
-        if let Some(d) =
-            run.passes.first().map(|p| p.departure).filter(|d| d.beyond(calibration.rerun_beyond_probability))
-        {
+        if let Some(d) = run.passes.first().filter(|p| p.ruled_out).map(|p| p.departure) {
             s.push_str(&format!(
                 "  the calibration moved {:.3} m {:.2} deg, ruling out the one it started from (χ² {:.1} in its σ at the end): start the next flight from {}\n",
                 d.translation_m,

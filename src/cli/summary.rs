@@ -35,7 +35,19 @@ pub struct SummaryInput<'a> {
 
 /// Where the recording was run again from the calibration it taught (rio_batch::rerun).
 fn write_passes(t: &mut String, out: &RunOutput) -> std::fmt::Result {
-    if out.passes.len() < 2 {
+    if let [only] = out.passes.as_slice() {
+        if only.ruled_out {
+            // Not run again: `max_reruns` is 0, or the estimates were streamed.
+            let d = only.departure;
+            writeln!(
+                t,
+                "    calibration ruled out  the run moved it {:.3} m {:.2} deg (χ² {:.1} in the σ it ended with): run again from the output's calibration.toml",
+                d.translation_m, d.rotation_deg, d.statistic
+            )?;
+        }
+        return Ok(());
+    }
+    if out.passes.is_empty() {
         return Ok(());
     }
     writeln!(
@@ -235,7 +247,7 @@ fn write_updates(t: &mut String, out: &RunOutput) -> std::fmt::Result {
 
 #[cfg(test)]
 mod tests {
-    use super::{call_time, write_learnt_noise};
+    use super::{call_time, write_learnt_noise, write_passes};
     use rio::estimator::{ScanReport, StageReport};
     use rio_batch::run::RunOutput;
 
@@ -260,6 +272,27 @@ mod tests {
         let mut none = String::new();
         write_learnt_noise(&mut none, &run(10, 0), &radar).unwrap();
         assert!(none.contains("angular noise") && !none.contains("direction-calibrated"), "{none}");
+    }
+
+    #[test]
+    fn runs_again_are_listed_and_a_ruled_out_start_is_said_even_when_not_run_again() {
+        use rio_batch::rerun::{CalibrationDeparture, CalibrationPass};
+        let pass = |statistic: f64, ruled_out: bool| CalibrationPass {
+            start: sensors::Extrinsics::identity(),
+            departure: CalibrationDeparture { translation_m: 0.3, rotation_deg: 20.0, statistic },
+            ruled_out,
+        };
+        let text = |passes: Vec<CalibrationPass>| {
+            let mut t = String::new();
+            write_passes(&mut t, &RunOutput { passes, ..run(0, 0) }).unwrap();
+            t
+        };
+        let again = text(vec![pass(2049.8, true), pass(0.1, false)]);
+        assert!(again.contains("ran again from what it learnt") && again.contains("run 2 (this output)"), "{again}");
+        assert!(again.contains("(χ² 2049.8 in the σ it ended with)"), "{again}");
+        let once = text(vec![pass(2049.8, true)]);
+        assert!(once.contains("calibration ruled out") && once.contains("run again from the output's"), "{once}");
+        assert_eq!(text(vec![pass(3.0, false)]), "");
     }
 
     #[test]
