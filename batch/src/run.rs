@@ -1,7 +1,7 @@
 //! Running the estimator over a time-ordered stream of records, with what the
 //! summary, the metrics and the plots need.
 
-use crate::rerun::CalibrationPass;
+use crate::rerun::{run_again, CalibrationPass};
 use eskf::Time;
 use nalgebra::Vector3;
 use rio::estimator::{EstimatorTiming, SampleReport};
@@ -192,9 +192,9 @@ pub fn run_with_progress(
 /// [`run_with_progress`], also calling `on_estimate` with each estimate as soon as it is made
 /// (the MAVLink bridge streams them while the run goes).
 ///
-/// When a run's data rule out the calibration it started from (measured in the σ it ends
-/// with: `calibration.rerun_beyond_probability`), the recording is run again from the
-/// learnt calibration, up to `calibration.max_reruns`
+/// When the first run moves the calibration beyond its prior, and as long as a run's data
+/// rule out the calibration it started from (`calibration.rerun_beyond_probability`), the
+/// recording is run again from the learnt calibration, up to `calibration.max_reruns`
 /// times ([`crate::rerun`]); the output is the last run's, and [`RunOutput::passes`] says
 /// where each started and how far it moved. `on_estimate` sees every run's estimates: a
 /// caller that streams them sets `max_reruns` to 0.
@@ -212,10 +212,8 @@ pub fn run_with_hooks(
     let mut from = *extrinsics;
     loop {
         let mut out = run_pass(records, config, &from, start, progress, on_estimate)?;
-        let pass = CalibrationPass::judged(from, &out.final_extrinsics, out.final_extrinsics_sigmas, calibration);
-        passes.push(pass);
-        let again = pass.ruled_out && passes.len() <= calibration.max_reruns;
-        if !again {
+        passes.push(CalibrationPass::judged(from, &out.final_extrinsics, out.final_extrinsics_sigmas, calibration));
+        if !run_again(&passes, calibration) {
             out.passes = passes;
             out.wall_s = began.elapsed().as_secs_f64();
             return Ok(out);

@@ -129,8 +129,8 @@ pub struct MontecarloArgs {
     #[arg(long, value_name = "M,DEG", value_parser = parse_calibration_offset)]
     pub calibration_offset: Option<rio_batch::montecarlo::CalibrationOffset>,
     /// With --calibration-offset: keep the configured calibration prior instead of loosening
-    /// it, as for a user who does not know their calibration.toml is off (a run whose data
-    /// rule out its start is repeated from the calibration it learnt).
+    /// it, as for a user who does not know their calibration.toml is off (a run whose
+    /// calibration moves beyond the prior is repeated from the calibration it learnt).
     #[arg(long, requires = "calibration_offset")]
     pub configured_calibration_prior: bool,
     /// Output folder for montecarlo.json, montecarlo_nees.csv and the plots.
@@ -205,8 +205,8 @@ pub struct RunArgs {
 
     /// Initial radar-to-IMU extrinsics, a calibration.toml. Default: the recording's
     /// calibration.toml (in the dataset or ROS 2 bag directory, or beside the recording).
-    /// Where the run's data rule them out ([calibration] in --config), the recording runs
-    /// again from the calibration learnt, and the summary says so.
+    /// Where the run moves them beyond their prior ([calibration] in --config), the recording
+    /// runs again from the calibration learnt, and the summary says so.
     #[arg(long, value_name = "FILE")]
     pub calibration: Option<PathBuf>,
 

@@ -208,12 +208,12 @@ fn live_summary(args: &LiveArgs, outcome: &SessionOutcome, bridge: Option<&Bridg
             "  final extrinsics: t = [{:.3}, {:.3}, {:.3}] m, q (xyzw) = [{:.4}, {:.4}, {:.4}, {:.4}]\n",
             t.x, t.y, t.z, e.rotation.i, e.rotation.j, e.rotation.k, e.rotation.w
         ));
-        if let Some(d) = run.passes.first().filter(|p| p.ruled_out).map(|p| p.departure) {
+        if let Some(d) = run.passes.first().filter(|p| p.beyond_prior).map(|p| p.departure) {
             s.push_str(&format!(
-                "  the calibration moved {:.3} m {:.2} deg, ruling out the one it started from (χ² {:.1} in its σ at the end): start the next flight from {}\n",
+                "  the calibration moved {:.3} m {:.2} deg, beyond its prior (χ² {:.1} in the prior's σ): start the next flight from {}\n",
                 d.translation_m,
                 d.rotation_deg,
-                d.statistic,
+                d.in_prior,
                 args.out.join("calibration.toml").display()
             ));
         }

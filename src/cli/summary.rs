@@ -35,24 +35,22 @@ pub struct SummaryInput<'a> {
 
 /// Where the recording was run again from the calibration it taught (rio_batch::rerun).
 fn write_passes(t: &mut String, out: &RunOutput) -> std::fmt::Result {
-    if let [only] = out.passes.as_slice() {
-        if only.ruled_out {
-            // Not run again: `max_reruns` is 0, or the estimates were streamed.
-            let d = only.departure;
-            writeln!(
-                t,
-                "    calibration ruled out  the run moved it {:.3} m {:.2} deg (χ² {:.1} in the σ it ended with): run again from the output's calibration.toml",
-                d.translation_m, d.rotation_deg, d.statistic
-            )?;
-        }
+    let Some(first) = out.passes.first() else { return Ok(()) };
+    if !first.beyond_prior {
         return Ok(());
     }
-    if out.passes.is_empty() {
-        return Ok(());
+    let d = first.departure;
+    if out.passes.len() == 1 {
+        // Not run again: `max_reruns` is 0, or the estimates were streamed.
+        return writeln!(
+            t,
+            "    calibration off        the run moved it {:.3} m {:.2} deg, beyond its prior (χ² {:.1} in its σ): run again from the output's calibration.toml",
+            d.translation_m, d.rotation_deg, d.in_prior
+        );
     }
     writeln!(
         t,
-        "    calibration runs: the first ruled out the calibration it started from, so the recording ran again from what it learnt"
+        "    calibration runs: the first moved it beyond its prior, so the recording ran again from what it learnt"
     )?;
     for (k, pass) in out.passes.iter().enumerate() {
         let d = pass.departure;
@@ -61,8 +59,8 @@ fn write_passes(t: &mut String, out: &RunOutput) -> std::fmt::Result {
             false => format!("run {} moved it", k + 1),
         };
         let chi2 = match k {
-            0 => format!("χ² {:.1} in the σ it ended with", d.statistic),
-            _ => format!("χ² {:.1}", d.statistic),
+            0 => format!("χ² {:.1} in the prior's σ, {:.1} in its own at the end", d.in_prior, d.in_final),
+            _ => format!("χ² {:.1} in its own σ at the end", d.in_final),
         };
         writeln!(t, "      {label:<22}{:>7.3} m   {:>6.2} deg   ({chi2})", d.translation_m, d.rotation_deg)?;
     }
@@ -275,24 +273,26 @@ mod tests {
     }
 
     #[test]
-    fn runs_again_are_listed_and_a_ruled_out_start_is_said_even_when_not_run_again() {
+    fn runs_again_are_listed_and_a_start_beyond_its_prior_is_said_even_when_not_run_again() {
         use rio_batch::rerun::{CalibrationDeparture, CalibrationPass};
-        let pass = |statistic: f64, ruled_out: bool| CalibrationPass {
+        let pass = |in_prior: f64, in_final: f64| CalibrationPass {
             start: sensors::Extrinsics::identity(),
-            departure: CalibrationDeparture { translation_m: 0.3, rotation_deg: 20.0, statistic },
-            ruled_out,
+            departure: CalibrationDeparture { translation_m: 0.3, rotation_deg: 20.0, in_prior, in_final },
+            beyond_prior: in_prior > 22.5,
+            ruled_out: in_final > 22.5,
         };
         let text = |passes: Vec<CalibrationPass>| {
             let mut t = String::new();
             write_passes(&mut t, &RunOutput { passes, ..run(0, 0) }).unwrap();
             t
         };
-        let again = text(vec![pass(2049.8, true), pass(0.1, false)]);
-        assert!(again.contains("ran again from what it learnt") && again.contains("run 2 (this output)"), "{again}");
-        assert!(again.contains("(χ² 2049.8 in the σ it ended with)"), "{again}");
-        let once = text(vec![pass(2049.8, true)]);
-        assert!(once.contains("calibration ruled out") && once.contains("run again from the output's"), "{once}");
-        assert_eq!(text(vec![pass(3.0, false)]), "");
+        let again = text(vec![pass(96.7, 2049.8), pass(4.2, 188.5), pass(0.0, 0.1)]);
+        assert!(again.contains("ran again from what it learnt") && again.contains("run 3 (this output)"), "{again}");
+        assert!(again.contains("(χ² 96.7 in the prior's σ, 2049.8 in its own at the end)"), "{again}");
+        let once = text(vec![pass(96.7, 2049.8)]);
+        assert!(once.contains("beyond its prior") && once.contains("run again from the output's"), "{once}");
+        // Within its prior (a loosened one), whatever its own σ says: nothing to say.
+        assert_eq!(text(vec![pass(3.0, 60.0)]), "");
     }
 
     #[test]

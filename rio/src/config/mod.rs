@@ -347,12 +347,13 @@ pub struct CalibrationConfig {
     pub translation_sigma_m: f64,
     /// Prior σ of the rotation per axis, degrees. Default 3.
     pub rotation_sigma_deg: f64,
-    /// `rio run` runs the recording again from the calibration it learnt when the run's
-    /// data rule out the one it started from: when the change, in the σ the run ends with,
-    /// exceeds the χ² quantile of this probability (6 degrees of freedom). The EKF
-    /// linearises about the calibration it starts from: from one far off it can settle
-    /// confidently wrong, and the same data from the learnt calibration do not (docs/rio.md,
-    /// "A calibration far from its prior"). Default 0.999 (χ² 22.5); 1 never runs again.
+    /// `rio run` runs the recording again from the calibration it learnt when the first run
+    /// moved it beyond this prior, and again as long as a run's data rule out its start: the
+    /// change, in the prior's σ for the first run and in the σ each later run ends with,
+    /// beyond the χ² quantile of this probability (6 degrees of freedom). The EKF linearises
+    /// about the calibration it starts from: from one far off it can settle confidently
+    /// wrong, and the same data from the learnt calibration do not (docs/rio.md, "A
+    /// calibration far from its prior"). Default 0.999 (χ² 22.5); 1 never runs again.
     pub rerun_beyond_probability: f64,
     /// At most this many runs after the first (0 to 10). Default 2.
     pub max_reruns: usize,

@@ -30,6 +30,8 @@ fn converges_from_40_cm_and_20_degrees_off(noise: EstimatorNoise) {
         config.calibration.rotation_sigma_deg = 20.0;
         let begin = Start::Rest { reference: Some(sim.ground_truth[0]) };
         let out = run(&sim.records(), &config, &start, begin).unwrap();
+        // A prior loosened to cover the offset is not wrong: the run is not repeated.
+        assert_eq!(out.passes.len(), 1, "{noise}, seed {seed}: ran {} times", out.passes.len());
         let t_err = out.final_extrinsics.translation - truth.translation;
         let r_err = out.final_extrinsics.rotation.angle_to(&truth.rotation).to_degrees();
         println!(

@@ -35,20 +35,20 @@ fn a_calibration_far_off_is_run_again_from_what_the_first_run_learnt() {
     let (first, last) = (out.passes.first().unwrap(), out.passes.last().unwrap());
     let ((t1, r1), (t, r)) = (error(&single, &truth), error(&out, &truth));
     println!(
-        "{} runs; first moved {:.3} m {:.2} deg (χ² {:.1}), last {:.3} m {:.2} deg (χ² {:.1}); \
+        "{} runs; first moved {:.3} m {:.2} deg (χ² {:.1} in the prior), last {:.3} m {:.2} deg (χ² {:.1} in its σ); \
          calibration error {t1:.3} m {r1:.2} deg after one run, {t:.3} m {r:.2} deg after all",
         out.passes.len(),
         first.departure.translation_m,
         first.departure.rotation_deg,
-        first.departure.statistic,
+        first.departure.in_prior,
         last.departure.translation_m,
         last.departure.rotation_deg,
-        last.departure.statistic,
+        last.departure.in_final,
     );
     assert!(out.passes.len() >= 2, "{} runs", out.passes.len());
     assert_eq!(single.passes.len(), 1);
     assert_eq!(first.start, start);
-    assert!(first.departure.beyond(config.calibration.rerun_beyond_probability));
+    assert!(first.beyond_prior && single.passes[0].beyond_prior);
     // Each later run starts where the one before it ended.
     assert!(out.passes.windows(2).all(|w| w[1].start != w[0].start));
     // Seeds 1 to 6: 2.74, 3.05, 2.30, 3.12, 4.20, 3.11 degrees after one run; 0.59, 1.09,
@@ -64,6 +64,10 @@ fn the_true_calibration_runs_once() {
     let begin = Start::Rest { reference: Some(sim.ground_truth[0]) };
     let out = run(&sim.records(), &config, &sim.extrinsics, begin).unwrap();
     let d = out.passes[0].departure;
-    println!("moved {:.3} m {:.2} deg (χ² {:.1})", d.translation_m, d.rotation_deg, d.statistic);
+    println!(
+        "moved {:.3} m {:.2} deg (χ² {:.1} in the prior, {:.1} in its σ)",
+        d.translation_m, d.rotation_deg, d.in_prior, d.in_final
+    );
     assert_eq!(out.passes.len(), 1);
+    assert!(!out.passes[0].beyond_prior && !out.passes[0].ruled_out);
 }
