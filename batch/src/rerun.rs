@@ -44,20 +44,13 @@ impl CalibrationDeparture {
         prior: &CalibrationConfig,
         final_sigmas: Option<(Vector3<f64>, Vector3<f64>)>,
     ) -> Self {
-        let dt = end.translation - start.translation;
-        let dr = (start.rotation.inverse() * end.rotation).scaled_axis();
-        let in_sigmas = |st: Vector3<f64>, sr: Vector3<f64>| -> f64 {
-            (0..3).map(|i| (dt[i] / st[i]).powi(2) + (dr[i] / sr[i]).powi(2)).sum()
-        };
-        let in_prior = match prior.estimate {
-            true => in_sigmas(
-                Vector3::repeat(prior.translation_sigma_m),
-                Vector3::repeat(prior.rotation_sigma_deg.to_radians()),
-            ),
-            false => 0.0,
-        };
-        let in_final = final_sigmas.map_or(0.0, |(st, sr)| in_sigmas(st, sr));
-        CalibrationDeparture { translation_m: dt.norm(), rotation_deg: dr.norm().to_degrees(), in_prior, in_final }
+        let in_sigmas = |sigmas| rio_eval::metrics::extrinsics_in_sigmas(start, end, &sigmas);
+        let prior_sigmas =
+            (Vector3::repeat(prior.translation_sigma_m), Vector3::repeat(prior.rotation_sigma_deg.to_radians()));
+        let in_prior = if prior.estimate { in_sigmas(prior_sigmas) } else { 0.0 };
+        let in_final = final_sigmas.map_or(0.0, in_sigmas);
+        let (translation_m, rotation_deg) = rio_eval::metrics::calibration_error(end, start);
+        CalibrationDeparture { translation_m, rotation_deg, in_prior, in_final }
     }
 }
 

@@ -55,6 +55,9 @@ pub struct EvalOptions {
     pub nees_confidence: f64,
     /// (estimated, true) extrinsics, when the truth is known.
     pub calibration: Option<(Extrinsics, Extrinsics)>,
+    /// The estimated extrinsics' per-axis σ (translation m along the IMU's axes, rotation rad
+    /// about the sensor's), for the calibration's NEES.
+    pub calibration_sigmas: Option<(Vector3<f64>, Vector3<f64>)>,
     pub timing: Timing,
 }
 
@@ -65,6 +68,7 @@ impl Default for EvalOptions {
             rpe_deltas_m: vec![1.0, 2.0, 5.0],
             nees_confidence: 0.95,
             calibration: None,
+            calibration_sigmas: None,
             timing: Timing::default(),
         }
     }
@@ -106,6 +110,9 @@ pub struct Metrics {
     pub nees_bounds: [f64; 2],
     pub calibration_translation_error_m: Option<f64>,
     pub calibration_rotation_error_deg: Option<f64>,
+    /// The final calibration's NEES, 6 degrees of freedom (6 on average for a consistent
+    /// filter), when the truth and the estimate's σ are given.
+    pub calibration_nees: Option<f64>,
     pub imu_propagation_us: Option<Spread>,
     pub radar_scan_ms: Option<Spread>,
     pub realtime_factor: Option<f64>,
@@ -243,6 +250,10 @@ fn evaluate_inner(
         nees_bounds: bounds,
         calibration_translation_error_m: calib.map(|c| c.0),
         calibration_rotation_error_deg: calib.map(|c| c.1),
+        calibration_nees: options
+            .calibration
+            .zip(options.calibration_sigmas)
+            .map(|((estimate, truth), sigmas)| metrics::extrinsics_in_sigmas(&truth, &estimate, &sigmas)),
         imu_propagation_us: options.timing.imu_propagation_us,
         radar_scan_ms: options.timing.radar_scan_ms,
         realtime_factor: options.timing.realtime_factor,

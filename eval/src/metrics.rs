@@ -48,6 +48,17 @@ pub fn calibration_error(estimate: &Extrinsics, truth: &Extrinsics) -> (f64, f64
     (dt, dr)
 }
 
+/// `Σ (Δt_i/σ_t,i)² + Σ (Δθ_i/σ_θ,i)²` from `from` to `to`, with `sigmas` the per-axis σ
+/// (translation m along the IMU's axes, rotation rad about the sensor's, `Δθ = Log(R_fromᵀ
+/// R_to)`, a right perturbation): the calibration's NEES (6 degrees of freedom) when `from`
+/// is the truth and `sigmas` the estimate's.
+pub fn extrinsics_in_sigmas(from: &Extrinsics, to: &Extrinsics, sigmas: &(Vector3<f64>, Vector3<f64>)) -> f64 {
+    let dt = to.translation - from.translation;
+    let dr = so3::log(&(from.rotation.inverse() * to.rotation));
+    let (st, sr) = sigmas;
+    (0..3).map(|i| (dt[i] / st[i]).powi(2) + (dr[i] / sr[i]).powi(2)).sum()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -73,5 +84,8 @@ mod tests {
         };
         let (dt, dr) = calibration_error(&est, &truth);
         assert!((dt - 0.05).abs() < 1e-15 && (dr - 2.0).abs() < 1e-12);
+        // σ 1 cm and 1° per axis: (3² + 4²) + 2² = 29.
+        let sigmas = (Vector3::repeat(0.01), Vector3::repeat(1f64.to_radians()));
+        assert!((extrinsics_in_sigmas(&truth, &est, &sigmas) - 29.0).abs() < 1e-9);
     }
 }

@@ -132,6 +132,10 @@ fn calibration_and_timing_are_reported() {
     let m = evaluate(&truth, &truth, &options).unwrap();
     assert!((m.calibration_translation_error_m.unwrap() - 0.02).abs() < 1e-15);
     assert_eq!(m.calibration_rotation_error_deg, Some(0.0));
+    assert_eq!(m.calibration_nees, None, "no σ given");
+    let sigmas = Some((Vector3::repeat(0.01), Vector3::repeat(0.01)));
+    let with_sigmas = evaluate(&truth, &truth, &EvalOptions { calibration_sigmas: sigmas, ..options.clone() }).unwrap();
+    assert!((with_sigmas.calibration_nees.unwrap() - 4.0).abs() < 1e-9, "(2 cm / 1 cm)²");
     assert_eq!((m.imu_propagation_us.map(|t| t.median), m.realtime_factor), (Some(4.6), Some(200.0)));
     let table = format_table(&m);
     assert!(table.contains("ATE RMSE (SE(3))") && table.contains("extrinsics error"));

@@ -38,6 +38,7 @@ pub fn run_metrics(
     };
     let options = EvalOptions {
         calibration: true_extrinsics.map(|t| (out.final_extrinsics, t)),
+        calibration_sigmas: out.final_extrinsics_sigmas,
         timing,
         ..EvalOptions::default()
     };

@@ -23,6 +23,8 @@ pub struct MetricSummaries {
     pub ate_rmse_se3_m: Option<Summary>,
     pub calibration_translation_error_m: Option<Summary>,
     pub calibration_rotation_error_deg: Option<Summary>,
+    /// Of each run's final calibration NEES (6 degrees of freedom).
+    pub calibration_nees: Option<Summary>,
     /// Of each run's time-averaged position NEES.
     pub nees_position_mean: Option<Summary>,
     /// Of each run's time-averaged orientation NEES.
@@ -33,13 +35,14 @@ pub struct MetricSummaries {
 type MetricColumn = (&'static str, fn(&Metrics) -> Option<f64>);
 
 /// The metrics in table order.
-const METRICS: [MetricColumn; 8] = [
+const METRICS: [MetricColumn; 9] = [
     ("final drift, %", |m| m.final_drift_percent),
     ("MAE norm, m", |m| Some(m.mae_norm_m)),
     ("ATE RMSE, m", |m| Some(m.ate_rmse_m)),
     ("ATE RMSE SE(3), m", |m| Some(m.ate_rmse_se3_m)),
     ("calib. translation err, m", |m| m.calibration_translation_error_m),
     ("calib. rotation err, deg", |m| m.calibration_rotation_error_deg),
+    ("calib. NEES (6 DOF)", |m| m.calibration_nees),
     ("position NEES (run mean)", |m| m.nees_position_mean),
     ("orientation NEES (run mean)", |m| m.nees_orientation_mean),
 ];
@@ -54,12 +57,13 @@ impl MetricSummaries {
             ate_rmse_se3_m: s(3),
             calibration_translation_error_m: s(4),
             calibration_rotation_error_deg: s(5),
-            nees_position_mean: s(6),
-            nees_orientation_mean: s(7),
+            calibration_nees: s(6),
+            nees_position_mean: s(7),
+            nees_orientation_mean: s(8),
         }
     }
 
-    fn in_order(&self) -> [Option<Summary>; 8] {
+    fn in_order(&self) -> [Option<Summary>; 9] {
         [
             self.final_drift_percent,
             self.mae_norm_m,
@@ -67,6 +71,7 @@ impl MetricSummaries {
             self.ate_rmse_se3_m,
             self.calibration_translation_error_m,
             self.calibration_rotation_error_deg,
+            self.calibration_nees,
             self.nees_position_mean,
             self.nees_orientation_mean,
         ]

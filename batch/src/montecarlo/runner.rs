@@ -157,6 +157,7 @@ pub fn run_seed(
                     let (poses, covariances) = crate::run::estimated_poses(&out.estimates);
                     let options = EvalOptions {
                         calibration: Some((out.final_extrinsics, sim.extrinsics)),
+                        calibration_sigmas: out.final_extrinsics_sigmas,
                         nees_confidence: config.confidence,
                         ..EvalOptions::default()
                     };

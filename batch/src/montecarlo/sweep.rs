@@ -138,6 +138,7 @@ mod tests {
             nees_bounds: [0.2, 9.3],
             calibration_translation_error_m: Some(calib_m),
             calibration_rotation_error_deg: Some(calib_deg),
+            calibration_nees: None,
             imu_propagation_us: None,
             radar_scan_ms: None,
             realtime_factor: None,
