@@ -38,6 +38,8 @@ pub struct SweepRow {
     pub nees_bounds: Option<[f64; 2]>,
     pub calibration_translation_cm: Option<MeanStd>,
     pub calibration_rotation_deg: Option<MeanStd>,
+    /// Of each run's final calibration NEES (6 degrees of freedom: 6 if consistent).
+    pub calibration_nees: Option<MeanStd>,
 }
 
 impl SweepRow {
@@ -55,6 +57,7 @@ impl SweepRow {
             nees_bounds: c.map(|c| c.bounds),
             calibration_translation_cm: MeanStd::of(v.metrics.calibration_translation_error_m, 100.0),
             calibration_rotation_deg: MeanStd::of(v.metrics.calibration_rotation_error_deg, 1.0),
+            calibration_nees: MeanStd::of(v.metrics.calibration_nees, 1.0),
         }
     }
 }
@@ -74,7 +77,7 @@ pub fn format_sweep_table(rows: &[SweepRow]) -> String {
     let mut s = String::from("sensor noise sweep (mean ± std over the successful runs):\n");
     let _ = writeln!(
         s,
-        "{:>6}  {:<18}{:>4}{:>7}{:>18}{:>19}{:>10}{:>11}{:>16}{:>16}",
+        "{:>6}  {:<18}{:>4}{:>7}{:>18}{:>19}{:>10}{:>11}{:>16}{:>16}{:>12}",
         "scale",
         "variant",
         "ok",
@@ -84,14 +87,16 @@ pub fn format_sweep_table(rows: &[SweepRow]) -> String {
         "avg NEES",
         "in bounds",
         "calib. cm",
-        "calib. deg"
+        "calib. deg",
+        "calib. NEES"
     );
     for r in rows {
         let nees = r.average_position_nees.map_or("-".to_string(), |x| format!("{x:.3}"));
         let inside = r.nees_steps_in_bounds.map_or("-".to_string(), |x| format!("{:.1} %", 100.0 * x));
+        let calibration_nees = r.calibration_nees.map_or("-".to_string(), |x| format!("{:.2}", x.mean));
         let _ = writeln!(
             s,
-            "{:>6}  {:<18}{:>4}{:>7}{:>18}{:>19}{nees:>10}{inside:>11}{:>16}{:>16}",
+            "{:>6}  {:<18}{:>4}{:>7}{:>18}{:>19}{nees:>10}{inside:>11}{:>16}{:>16}{calibration_nees:>12}",
             scale_text(r.noise_scale),
             variant_name(r.variant),
             r.ok_runs,
