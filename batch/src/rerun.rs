@@ -30,8 +30,8 @@ pub struct CalibrationDeparture {
     /// The same in the σ the run ends with, per axis (the translation along the IMU's
     /// axes, `Δθ = Log(R_startᵀ R_end)` about the radar's, the filter's right
     /// perturbation): χ²-distributed for a consistent filter started at the truth; far
-    /// beyond that, the run's own data rule its start out. 0 when the calibration was not
-    /// estimated.
+    /// beyond that, the run's own data rule its start out. 0 without the end's σ (the
+    /// calibration was not estimated).
     pub in_final: f64,
 }
 
@@ -47,6 +47,7 @@ impl CalibrationDeparture {
         let in_sigmas = |sigmas| rio_eval::metrics::extrinsics_in_sigmas(start, end, &sigmas);
         let prior_sigmas =
             (Vector3::repeat(prior.translation_sigma_m), Vector3::repeat(prior.rotation_sigma_deg.to_radians()));
+        // Not estimated, the prior's σ need not be valid (and nothing moved).
         let in_prior = if prior.estimate { in_sigmas(prior_sigmas) } else { 0.0 };
         let in_final = final_sigmas.map_or(0.0, in_sigmas);
         let (translation_m, rotation_deg) = rio_eval::metrics::calibration_error(end, start);
@@ -76,7 +77,8 @@ impl CalibrationPass {
     ) -> Self {
         let departure = CalibrationDeparture::between(&start, end, calibration, final_sigmas);
         let p = calibration.rerun_beyond_probability;
-        let beyond = |x: f64| calibration.estimate && p < 1.0 && x > eskf::chi2::quantile_cached(p, 6);
+        // A fixed calibration does not move: both statistics are 0.
+        let beyond = |x: f64| p < 1.0 && x > eskf::chi2::quantile_cached(p, 6);
         CalibrationPass {
             start,
             departure,

@@ -222,7 +222,7 @@ pub fn run_with_hooks(
     }
 }
 
-/// One run over `records` from the extrinsics `extrinsics`.
+/// One run over `records` from the extrinsics `extrinsics` (its wall time is the caller's).
 fn run_pass(
     records: &[Record],
     config: &RioConfig,
@@ -231,7 +231,6 @@ fn run_pass(
     progress: &mut dyn FnMut(usize),
     on_estimate: &mut dyn FnMut(&Estimate),
 ) -> Result<RunOutput, RunError> {
-    let began = Instant::now();
     let RestStart { init, first: first_imu, rest } = initial_state(records, start, &config.imu)?;
     // The same streaming interface a flight stack uses (rio::online); with the default
     // `[online] max_scan_delay_s = 0` its output is the filter's own state.
@@ -291,7 +290,6 @@ fn run_pass(
     out.final_extrinsics_sigmas = est.filter().extrinsics_sigmas();
     out.warnings = est.take_warnings();
     out.timing = est.filter().timing().clone();
-    out.wall_s = began.elapsed().as_secs_f64();
     Ok(out)
 }
 

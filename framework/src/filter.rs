@@ -625,7 +625,7 @@ impl Filter {
             if rows[..i].iter().any(|(o, _)| o == b) {
                 return Err(FilterError::DuplicateBlock(self.state.name(*b)?.to_string()));
             }
-            ranges.push(self.checked_rows_range(*b, m, k)?);
+            ranges.push(self.checked_rows_range(*b, m, k, "unobservable directions")?);
         }
         let mut u = UnobservableDirections::zeros(self.state.dim(), k);
         for (range, (_, m)) in ranges.into_iter().zip(rows) {
@@ -658,25 +658,32 @@ impl Filter {
     /// frame, whose rows are `[I, −[l]× g]` for global position and yaw.
     pub fn set_unobservable_rows(&mut self, id: impl Into<AnyBlockId>, rows: &DMatrix<f64>) -> Result<()> {
         let k = self.unobservable.as_ref().ok_or(FilterError::NoUnobservableDirections)?.directions();
-        let range = self.checked_rows_range(id.into(), rows, k)?;
+        let range = self.checked_rows_range(id.into(), rows, k, "unobservable directions")?;
         let u = self.unobservable.as_mut().expect("checked above");
         u.set_rows(range.start, |r, c| rows[(r, c)], range.len());
         Ok(())
     }
 
-    /// The error-state range of `id` after checking that `rows` fits it (DOF x k, finite).
-    fn checked_rows_range(&self, id: AnyBlockId, rows: &DMatrix<f64>, k: usize) -> Result<std::ops::Range<usize>> {
+    /// The error-state range of the estimated block `id` after checking that `rows` (the
+    /// block's `what`, e.g. its unobservable directions) fits it: DOF x k, finite.
+    pub(crate) fn checked_rows_range(
+        &self,
+        id: AnyBlockId,
+        rows: &DMatrix<f64>,
+        k: usize,
+        what: &str,
+    ) -> Result<std::ops::Range<usize>> {
         let range = self.state.error_range(id)?;
         let name = self.state.name(id)?;
         if rows.nrows() != range.len() || rows.ncols() != k {
             return Err(FilterError::dim(
-                format!("unobservable directions of '{name}'"),
+                format!("{what} of '{name}'"),
                 format!("{} x {k}", range.len()),
                 format!("{} x {}", rows.nrows(), rows.ncols()),
             ));
         }
         if !rows.iter().all(|v| v.is_finite()) {
-            return Err(FilterError::NonFinite(format!("unobservable directions of '{name}'")));
+            return Err(FilterError::NonFinite(format!("{what} of '{name}'")));
         }
         Ok(range)
     }

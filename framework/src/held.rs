@@ -35,19 +35,10 @@ impl Filter {
     pub fn hold_directions(&mut self, id: impl Into<AnyBlockId>, directions: &DMatrix<f64>) -> Result<()> {
         let id = id.into();
         let name = self.state().name(id)?.to_string();
-        let Some(range) = self.state().range(id)? else {
-            return Err(FilterError::model("hold directions", format!("'{name}' is a fixed parameter")));
-        };
-        if directions.nrows() != range.len() || directions.ncols() == 0 {
-            return Err(FilterError::dim(
-                format!("held directions of '{name}'"),
-                format!("{} x k, k ≥ 1", range.len()),
-                format!("{} x {}", directions.nrows(), directions.ncols()),
-            ));
+        if directions.ncols() == 0 {
+            return Err(FilterError::dim(format!("held directions of '{name}'"), "at least one direction", 0));
         }
-        if !directions.iter().all(|v| v.is_finite()) {
-            return Err(FilterError::NonFinite(format!("held directions of '{name}'")));
-        }
+        let range = self.checked_rows_range(id, directions, directions.ncols(), "held directions")?;
         let gram = directions.transpose() * directions;
         let Some(inverse) = gram.try_inverse() else {
             return Err(FilterError::model("hold directions", format!("the directions of '{name}' are dependent")));
