@@ -234,7 +234,7 @@ fn run_pass(
     let RestStart { init, first: first_imu, rest } = initial_state(records, start, &config.imu)?;
     // The same streaming interface a flight stack uses (rio::online); with the default
     // `[online] max_scan_delay_s = 0` its output is the filter's own state.
-    let mut est = OnlineEstimator::new(config.clone(), &init, first_imu, extrinsics)?;
+    let mut est = OnlineEstimator::over_recording(config.clone(), &init, first_imu, extrinsics)?;
     est.filter_mut().started_at_rest(&rest);
     let mut out = RunOutput::starting_at(*extrinsics);
     // The recording is all there: each scan goes to the estimator as early as its
@@ -251,17 +251,22 @@ fn run_pass(
         true => Some(est.filter_mut().add_sensor_stage(BarometerStage::new(config.barometer.clone()))?),
         false => None,
     };
+    // The samples after each one, for the window a scan's acceleration is averaged over.
+    let imu: Vec<ImuSample> =
+        records.iter().filter_map(|r| if let Record::Imu(s) = r { Some(*s) } else { None }).collect();
+    let mut imu_seen = 0;
     for (i, r) in records.iter().enumerate() {
         if i % PROGRESS_EVERY == 0 {
             progress(i);
         }
+        imu_seen += matches!(r, Record::Imu(_)) as usize;
         match r {
             Record::Imu(s) if s.t > first_imu.t => {
                 while let Some(scan) = next_scan.filter(|scan| scan.t.0 - lookahead_ns <= s.t.0) {
                     est.push_scan(scan.clone());
                     next_scan = scans.next();
                 }
-                out.scans.extend(est.push_imu(*s)?);
+                out.scans.extend(est.push_imu_seeing(*s, &imu[imu_seen..])?);
                 out.samples.extend(est.filter_mut().take_sample_reports());
                 out.imu_steps += 1;
                 let latest = est.latest();

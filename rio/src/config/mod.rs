@@ -378,10 +378,10 @@ impl Default for CalibrationConfig {
 #[serde(default, deny_unknown_fields)]
 pub struct TimeOffsetConfig {
     /// Estimate `δt` online (a filter block, observed through the Doppler update and the
-    /// scan's clone while the radar accelerates). Default false: on the third-party
-    /// simulated flights, whose stamps are exact, it settles 19–29 ms off zero, and its
-    /// precision is bounded by the IMU noise assumed (docs/rio-models.md, "Radar time
-    /// offset").
+    /// scan's clone while the radar accelerates). Default false: stamps that are the
+    /// measurement times (dataset directories, simulations) need no estimate, and on the
+    /// gentle flights measured its precision is 5–7 ms, bounded by the IMU noise assumed
+    /// (docs/rio-models.md, "Radar time offset").
     pub estimate: bool,
     /// `δt` to start from (and keep, when not estimated), s. Default 0.
     pub initial_s: f64,
@@ -392,14 +392,30 @@ pub struct TimeOffsetConfig {
     /// the start of a radar frame, and the scan is measured during the chirps after it, at
     /// an offset the stamp does not say (the middle of the frame, where the chirps are
     /// uniform). Default true. On the TI recording in shared/data/ti-mmwave-demo, whose
-    /// frames take 18.5 ms, the estimate settles at 11.0 ± 1.5 ms, from the Doppler update
-    /// alone too (docs/rio-models.md, "Radar time offset").
+    /// frames take 18.5 ms, the estimate settles at 15.0 ± 3.5 ms, 14.6 ms from the Doppler
+    /// update alone (docs/rio-models.md, "Radar time offset").
     pub estimate_when_trigger_timed: bool,
+    /// Width of the window, centred on a scan's measurement time, over which the IMU's
+    /// readings are averaged for the acceleration that carries `δt` into the Doppler
+    /// update, s. A single noisy accelerometer sample there is errors-in-variables: on a
+    /// consumer IMU (0.03 m/s²/√Hz) it scatters the estimate by 20–35 ms with a σ of
+    /// 0.9 ms; a window reaching only into the past biases it by −80 ms and more. Centred,
+    /// 0.5 s wide, the scatter is that of the true acceleration (docs/rio-models.md, "Radar
+    /// time offset"). The scan's updates then wait for half the window of IMU samples
+    /// after it (the online output is predicted through them, docs/flight-stack.md).
+    /// Default 0.5; 0: the IMU sample at the measurement time.
+    pub acceleration_window_s: f64,
 }
 
 impl Default for TimeOffsetConfig {
     fn default() -> Self {
-        TimeOffsetConfig { estimate: false, initial_s: 0.0, prior_sigma_s: 0.05, estimate_when_trigger_timed: true }
+        TimeOffsetConfig {
+            estimate: false,
+            initial_s: 0.0,
+            prior_sigma_s: 0.05,
+            estimate_when_trigger_timed: true,
+            acceleration_window_s: 0.5,
+        }
     }
 }
 
@@ -412,6 +428,16 @@ impl TimeOffsetConfig {
         let switch_on = self.estimate_when_trigger_timed && !placed_in_frame && !self.estimate;
         self.estimate |= switch_on;
         switch_on
+    }
+
+    /// How many seconds of IMU samples after a scan its updates wait for: half the
+    /// acceleration window when `δt` is estimated, else none.
+    pub fn imu_lookahead_s(&self) -> f64 {
+        if self.estimate {
+            0.5 * self.acceleration_window_s
+        } else {
+            0.0
+        }
     }
 
     /// How far before a scan's stamp its measurement may lie, s (3σ of the prior, or the

@@ -93,6 +93,8 @@ impl RioConfig {
         c.test("time_offset.initial_s", t.initial_s, t.initial_s.is_finite(), "finite");
         if t.estimate {
             c.positive("time_offset.prior_sigma_s", t.prior_sigma_s);
+            let w = t.acceleration_window_s;
+            c.test("time_offset.acceleration_window_s", w, (0.0..=2.0).contains(&w), "in [0, 2] s");
         }
         c.non_negative("online.max_scan_delay_s", self.online.max_scan_delay_s);
         if let Some(budget) = self.online.scan_budget_ms {

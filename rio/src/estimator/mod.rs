@@ -15,6 +15,7 @@
 //! docs/rio.md describes every step and its configuration.
 
 mod excitation;
+mod imu_window;
 mod queue;
 mod report;
 mod scan;
@@ -34,6 +35,7 @@ pub use warning::EstimatorWarning;
 use crate::config::RioConfig;
 use crate::models::{Calibration, RadarExtrinsics};
 use eskf::{CloneFifo, Filter, Result, Time};
+use imu_window::ImuWindow;
 use nalgebra::{DMatrix, Vector3};
 use queue::Pending;
 use sensors::imu::{ImuBlocks, ImuInit, ImuProcessModel, ImuState};
@@ -61,6 +63,10 @@ pub struct RioEstimator {
     last_imu: ImuSample,
     /// The IMU samples since the previous scan (StageContext::recent_imu).
     recent_imu: Vec<ImuSample>,
+    /// The IMU samples around a scan's measurement time (time_offset.acceleration_window_s).
+    imu_window: ImuWindow,
+    /// Their mean at the current scan's measurement time (StageContext::imu_smoothed).
+    smoothed_imu: ImuSample,
     pending: Pending,
     scan_index: u64,
     warnings: Vec<EstimatorWarning>,
@@ -93,6 +99,7 @@ impl RioEstimator {
             &[blocks.imu.position.any(), blocks.imu.orientation.any()],
             config.clones.count.max(1),
         );
+        let imu_window = ImuWindow::new(2.0 * config.time_offset.imu_lookahead_s());
         let mut est = RioEstimator {
             process: ImuProcessModel::new(blocks.imu, config.imu),
             config,
@@ -105,6 +112,8 @@ impl RioEstimator {
             sample_reports: Vec::new(),
             last_imu: ImuSample { t: init.t, ..first_sample },
             recent_imu: Vec::new(),
+            imu_window,
+            smoothed_imu: ImuSample { t: init.t, ..first_sample },
             pending: Pending::default(),
             scan_index: 0,
             warnings: Vec::new(),
@@ -279,6 +288,7 @@ impl RioEstimator {
                 blocks: &self.blocks,
                 clones: &self.clones,
                 imu_sample: self.last_imu,
+                imu_smoothed: self.smoothed_imu,
                 recent_imu: &self.recent_imu,
                 scan_index: self.scan_index,
             },

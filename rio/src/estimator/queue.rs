@@ -58,6 +58,16 @@ impl RioEstimator {
     /// [`take_sample_reports`](Self::take_sample_reports)). A sample not after the state's
     /// time, or with a non-finite reading, is skipped with a warning.
     pub fn push_imu(&mut self, sample: ImuSample) -> Result<Vec<ScanReport>> {
+        self.push_imu_seeing(sample, &[])
+    }
+
+    /// [`push_imu`](Self::push_imu), with `ahead` the IMU samples already received after
+    /// `sample` (in time order): with the time offset estimated, a scan's acceleration is
+    /// averaged over a window centred on it (`time_offset.acceleration_window_s`), as far
+    /// as the samples seen and these reach. A caller holding
+    /// [`TimeOffsetConfig::imu_lookahead_s`](crate::config::TimeOffsetConfig::imu_lookahead_s)
+    /// of samples ahead gives every scan the whole window (rio::online does).
+    pub fn push_imu_seeing(&mut self, sample: ImuSample, ahead: &[ImuSample]) -> Result<Vec<ScanReport>> {
         if sample.t <= self.last_imu.t {
             self.warnings.push(EstimatorWarning::ImuNotAfter { t: sample.t, last: self.last_imu.t });
             return Ok(Vec::new());
@@ -67,6 +77,7 @@ impl RioEstimator {
             self.warnings.push(EstimatorWarning::ImuNonFinite { t: sample.t });
             return Ok(Vec::new());
         }
+        self.imu_window.record(sample);
         let mut reports = Vec::new();
         // The sample's propagation, in pieces where measurements fall inside its interval.
         let mut propagation = Duration::ZERO;
@@ -82,6 +93,7 @@ impl RioEstimator {
             match due {
                 // From here on the scan's time is its measurement time on the IMU's clock.
                 Due::Scan(scan) => {
+                    self.smoothed_imu = self.imu_window.centred_mean(&self.last_imu, ahead);
                     let mut report = self.process_scan(&RadarScan { t: at, ..scan })?;
                     self.timing.radar_scan.record(Duration::from_secs_f64(report.processing_s));
                     report.warnings.extend(late.then_some(EstimatorWarning::LateScan { at, now }));

@@ -76,7 +76,7 @@ impl RioEstimator {
 
     /// Clones the pose of the scan's measurement time; returns the clone's sequence number.
     /// With the radar time offset `δt` estimated, that time is `t + δt` and the clone moves
-    /// with `δt` at the IMU's velocity and angular rate (eskf::Filter::clone_blocks_at_offset):
+    /// with `δt` at the IMU's velocity and mean angular rate (eskf::Filter::clone_blocks_at_offset):
     /// every stage that measures from the scan's pose then carries the `δt` Jacobian through
     /// the covariance (docs/rio-models.md, "Radar time offset").
     fn clone_scan_pose(&mut self, scan: &RadarScan) -> Result<u64> {
@@ -84,7 +84,7 @@ impl RioEstimator {
         let imu = self.blocks.imu.read(self.filter.state())?;
         let rates = [
             nalgebra::DVector::from_column_slice(imu.v.as_slice()),
-            nalgebra::DVector::from_column_slice((self.last_imu.gyro - imu.b_g).as_slice()),
+            nalgebra::DVector::from_column_slice((self.smoothed_imu.gyro - imu.b_g).as_slice()),
         ];
         Ok(self.clones.push_at_offset(&mut self.filter, scan.t, offset, &rates)?.seq)
     }

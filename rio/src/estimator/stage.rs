@@ -43,6 +43,11 @@ pub struct StageContext<'a> {
     pub clones: &'a CloneFifo,
     /// The IMU sample at the state's time (its gyro reading gives the lever-arm velocity).
     pub imu_sample: ImuSample,
+    /// The IMU's mean reading over `time_offset.acceleration_window_s` centred on the
+    /// scan's measurement time (`imu_sample` itself when the time offset is not estimated):
+    /// the acceleration and rate the time offset's Jacobians use (docs/rio-models.md,
+    /// "Radar time offset").
+    pub imu_smoothed: ImuSample,
     /// The IMU samples since the previous scan, oldest first, up to `imu_sample`.
     pub recent_imu: &'a [ImuSample],
     /// Radar scans processed so far, the current one included.

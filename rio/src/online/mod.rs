@@ -13,8 +13,10 @@
 //!
 //! Fusing late scans this way gives exactly the estimate of in-order delivery with the same
 //! delay; the price is that a scan's correction reaches the output `max_scan_delay_s` after
-//! the scan. The batch `rio run` path uses this interface with delay 0, where the output is
-//! the filter state itself.
+//! the scan. With the radar time offset estimated the horizon is at least half the
+//! acceleration window (`time_offset.acceleration_window_s`), whose later half the filter
+//! needs at each scan. The batch `rio run` path uses this interface with delay 0, where the
+//! output is the filter state itself, the recording supplying the samples ahead.
 
 mod estimate;
 mod output;
@@ -50,7 +52,35 @@ impl OnlineEstimator {
     /// A filter starting at `init` (its time and the IMU sample at that time), with the
     /// radar extrinsics `extrinsics` (the initial guess when calibration is estimated).
     /// `config.online` sets the delay and the processing budget.
+    ///
+    /// With the radar time offset estimated the filter runs at least
+    /// [`imu_lookahead_s`](crate::config::TimeOffsetConfig::imu_lookahead_s) behind, so that
+    /// each scan's acceleration is averaged over a window centred on it.
     pub fn new(config: RioConfig, init: &ImuInit, first_sample: ImuSample, extrinsics: &Extrinsics) -> Result<Self> {
+        let horizon_s = config.online.max_scan_delay_s.max(config.time_offset.imu_lookahead_s());
+        Self::with_horizon(config, init, first_sample, extrinsics, horizon_s)
+    }
+
+    /// The same over a recording, whose samples after each one come with it
+    /// ([`push_imu_seeing`](Self::push_imu_seeing)): the filter runs only
+    /// `max_scan_delay_s` behind (with the default 0, its output is the filter's own state).
+    pub fn over_recording(
+        config: RioConfig,
+        init: &ImuInit,
+        first_sample: ImuSample,
+        extrinsics: &Extrinsics,
+    ) -> Result<Self> {
+        let horizon_s = config.online.max_scan_delay_s;
+        Self::with_horizon(config, init, first_sample, extrinsics, horizon_s)
+    }
+
+    fn with_horizon(
+        config: RioConfig,
+        init: &ImuInit,
+        first_sample: ImuSample,
+        extrinsics: &Extrinsics,
+        horizon_s: f64,
+    ) -> Result<Self> {
         let delay_s = config.online.max_scan_delay_s;
         if !(delay_s.is_finite() && (0.0..=10.0).contains(&delay_s)) {
             return Err(FilterError::model("online", format!("max_scan_delay_s = {delay_s}: must be in [0, 10] s")));
@@ -66,15 +96,22 @@ impl OnlineEstimator {
             newest: ImuSample { t: core.time(), ..first_sample },
             core,
             buffer: VecDeque::new(),
-            delay_ns: (delay_s * 1e9).round() as i64,
+            delay_ns: (horizon_s * 1e9).round() as i64,
             too_late: 0,
         })
     }
 
-    /// Takes one IMU sample. The filter advances to `sample.t − max_scan_delay_s`,
+    /// Takes one IMU sample. The filter advances to `sample.t` minus the horizon,
     /// fusing the scans queued up to there; returns their reports. A sample not after the
     /// newest one, or with a non-finite reading, is skipped with a warning.
     pub fn push_imu(&mut self, sample: ImuSample) -> Result<Vec<ScanReport>> {
+        self.push_imu_seeing(sample, &[])
+    }
+
+    /// [`push_imu`](Self::push_imu), with `ahead` the samples after `sample` where the
+    /// caller has them (a recording): the filter's window around each scan reaches into
+    /// them where the buffer holds nothing newer (RioEstimator::push_imu_seeing).
+    pub fn push_imu_seeing(&mut self, sample: ImuSample, ahead: &[ImuSample]) -> Result<Vec<ScanReport>> {
         if sample.t <= self.newest.t || !sample.accel.iter().chain(sample.gyro.iter()).all(|c| c.is_finite()) {
             // The filter skips it with its warning.
             return self.core.push_imu(sample);
@@ -89,7 +126,8 @@ impl OnlineEstimator {
                 break;
             }
             let s = self.buffer.pop_front().expect("front exists");
-            reports.extend(self.core.push_imu(s)?);
+            let buffered = &*self.buffer.make_contiguous();
+            reports.extend(self.core.push_imu_seeing(s, if buffered.is_empty() { ahead } else { buffered })?);
         }
         let fused = !reports.is_empty() || self.core.sample_reports_waiting() != samples_before;
         self.latest = if fused || self.buffer.len() <= 1 {
@@ -124,7 +162,7 @@ impl OnlineEstimator {
     pub fn flush(&mut self) -> Result<Vec<ScanReport>> {
         let mut reports = Vec::new();
         while let Some(s) = self.buffer.pop_front() {
-            reports.extend(self.core.push_imu(s)?);
+            reports.extend(self.core.push_imu_seeing(s, self.buffer.make_contiguous())?);
         }
         self.latest = self.core.imu_state();
         Ok(reports)

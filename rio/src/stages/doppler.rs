@@ -446,13 +446,14 @@ impl DopplerStage {
 /// How the radar velocity moves with the time offset at this scan (models::TimeShift):
 /// `dv_R/dt = R_IRᵀ (f − b_a + R_WIᵀ g − ω × R_WIᵀ v)`, the body-frame acceleration of
 /// the IMU seen in the radar frame (the lever arm's `ω̇ × t_IR` is left out: the gyro
-/// does not measure `ω̇`).
+/// does not measure `ω̇`), from the IMU's mean over a window centred on the scan
+/// (StageContext::imu_smoothed: one sample's noise there is errors-in-variables).
 fn time_shift(ctx: &StageContext) -> Result<Option<TimeShift>> {
     let Some(block) = ctx.blocks.time_offset else { return Ok(None) };
     let state = ctx.filter.state();
     let imu = ctx.blocks.imu.read(state)?;
     let rotation = ctx.blocks.extrinsics.read(state)?.rotation;
-    let (sample, omega) = (&ctx.imu_sample, ctx.imu_sample.gyro - imu.b_g);
+    let (sample, omega) = (&ctx.imu_smoothed, ctx.imu_smoothed.gyro - imu.b_g);
     let body_velocity = imu.q.inverse_transform_vector(&imu.v);
     let body_acceleration =
         sample.accel - imu.b_a + imu.q.inverse_transform_vector(&GRAVITY) - omega.cross(&body_velocity);

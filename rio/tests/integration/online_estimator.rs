@@ -268,3 +268,55 @@ fn bad_online_settings_are_errors() {
         assert!(e.to_string().contains("online"), "{e}");
     }
 }
+
+/// With the radar time offset estimated the horizon holds half the acceleration window
+/// (time_offset.acceleration_window_s), so a stream fuses each scan with the same samples
+/// around it as a run over the whole recording: the two end in the same state and offset.
+#[test]
+fn with_the_offset_estimated_a_stream_sees_the_window_a_recording_gives() {
+    let mut cfg = SimConfig::scenario(Scenario::Random, 5);
+    cfg.random_flight.flight_s = 12.0;
+    cfg.radar.time_offset_s = 0.02;
+    let sim = simulate(&cfg).unwrap();
+    let records = sensor_records(&sim);
+    let mut config = RioConfig::default();
+    config.time_offset.estimate = true;
+
+    let (mut stream, first) = estimator(&sim, config.clone());
+    for r in &records {
+        match r {
+            Record::Imu(s) if s.t > first.t => drop(stream.push_imu(*s).unwrap()),
+            Record::Radar(scan) if scan.t > first.t => stream.push_scan(scan.clone()),
+            _ => {}
+        }
+    }
+    stream.flush().unwrap();
+    assert_eq!(stream.too_late(), 0);
+
+    let init = init_from_state(
+        first.t,
+        ImuState { p: sim.ground_truth[0].position, q: sim.ground_truth[0].orientation, ..ImuState::default() },
+        &InitSigmas::default(),
+    );
+    let mut recording = OnlineEstimator::over_recording(config, &init, first, &sim.extrinsics).unwrap();
+    let imu: Vec<ImuSample> = sim.imu.iter().copied().filter(|s| s.t > first.t).collect();
+    let mut scans = records
+        .iter()
+        .filter_map(|r| if let Record::Radar(s) = r { Some(s) } else { None })
+        .filter(|s| s.t > first.t)
+        .peekable();
+    for (k, s) in imu.iter().enumerate() {
+        // Each scan goes in well before the filter reaches its measurement time.
+        while let Some(scan) = scans.next_if(|scan| scan.t.0 - 200_000_000 <= s.t.0) {
+            recording.push_scan(scan.clone());
+        }
+        recording.push_imu_seeing(*s, &imu[k + 1..]).unwrap();
+    }
+    recording.flush().unwrap();
+
+    let (a, b) = (stream.filter(), recording.filter());
+    println!("offset: stream {:.3} ms, recording {:.3} ms", a.radar_time_offset() * 1e3, b.radar_time_offset() * 1e3);
+    assert!((a.radar_time_offset() - b.radar_time_offset()).abs() < 1e-9);
+    let (dp, dq) = max_state_difference(&a.imu_state(), &b.imu_state());
+    assert!(dp < 1e-9 && dq < 1e-9, "{dp} m, {dq} rad");
+}

@@ -7,6 +7,11 @@
 //!   distance models through the scan's clone, taken at `t + δt`.
 //! - Noisy data on the defaults: estimating the offset costs nothing when there is none,
 //!   and does not make a 30 ms offset worse than leaving it alone.
+//! - A consumer-grade IMU (the defaults' 0.03 m/s²/√Hz): the offset is within three of
+//!   its own σ. The Doppler model's `δt` Jacobian is the radar's acceleration, averaged
+//!   over a window centred on the scan (`time_offset.acceleration_window_s`); from the one
+//!   sample at the scan, whose noise is three times the flight's acceleration, the same
+//!   runs ended 29 and 4 ms off with a σ of 0.9 ms.
 
 use rio::RioConfig;
 use rio_batch::run::{run, RunOutput, Start};
@@ -71,5 +76,27 @@ fn estimating_the_offset_does_not_cost_drift() {
         // first scans, which moves the drift of a 28 m flight by a few centimetres.
         assert!(drift[1] <= drift[0] + 0.1, "seed {seed}: estimating with no offset: {drift:?}");
         assert!(drift[3] <= drift[2] + 0.1, "seed {seed}: estimating a 30 ms offset: {drift:?}");
+    }
+}
+
+#[test]
+fn a_consumer_imu_leaves_the_offset_within_its_sigma() {
+    for (seed, offset) in [(1, OFFSET_S), (2, 0.0)] {
+        let mut cfg = SimConfig { seed, scenario: Scenario::Random, ..SimConfig::default() };
+        cfg.radar.time_offset_s = offset;
+        // The simulated IMU is as noisy as the estimator's defaults assume.
+        cfg.imu.noise = RioConfig::default().imu;
+        let sim = simulate(&cfg).unwrap();
+        let mut config = EstimatorNoise::Defaults.apply(&sim.config, RioConfig::default());
+        config.time_offset.estimate = true;
+        let out = run_from_rest(&sim, &config);
+        let (estimated, sigma) = (estimated_offset(&out), out.scans.last().unwrap().time_offset_sigma_s);
+        println!(
+            "random flight seed {seed}, IMU 0.03 m/s²/√Hz, true offset {:.0} ms: estimated {:.1} ± {:.1} ms",
+            offset * 1e3,
+            estimated * 1e3,
+            sigma * 1e3
+        );
+        assert!((estimated - offset).abs() < 3.0 * sigma, "seed {seed}: {estimated} ± {sigma} s for {offset} s");
     }
 }
