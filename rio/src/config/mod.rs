@@ -398,7 +398,7 @@ pub struct TimeOffsetConfig {
     /// Width of the window, centred on a scan's measurement time, over which the IMU's
     /// readings are averaged for the acceleration that carries `δt` into the Doppler
     /// update, s. A single noisy accelerometer sample there is errors-in-variables: on a
-    /// consumer IMU (0.03 m/s²/√Hz) it scatters the estimate by 20–35 ms with a σ of
+    /// consumer IMU (0.03 m/s²/√Hz) it scatters the estimate by 20–30 ms with a σ of
     /// 0.9 ms; a window reaching only into the past biases it by −80 ms and more. Centred,
     /// 0.5 s wide, the scatter is that of the true acceleration (docs/rio-models.md, "Radar
     /// time offset"). The scan's updates then wait for half the window of IMU samples

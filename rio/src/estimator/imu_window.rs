@@ -12,6 +12,7 @@
 //! correlated with the next scans' predictions the other way, and a window centred on the
 //! measurement time cancels the two.
 
+use nalgebra::Vector3;
 use sensors::ImuSample;
 use std::collections::VecDeque;
 
@@ -48,10 +49,11 @@ impl ImuWindow {
         self.seen.push_back(sample);
     }
 
-    /// The mean reading over the samples within `h` of `at.t` (the samples seen and
-    /// `ahead`, the ones not yet pushed, in time order: only those within are read), `h` the half width, shortened to what the
-    /// samples reach on either side so that the window stays centred. `at` itself
-    /// (the reading at the measurement time) where no sample lies within.
+    /// The mean reading over the samples within `h` of `at.t`: the samples seen and
+    /// `ahead`, those not yet pushed (in time order; only the ones within are read). `h` is
+    /// the half width, shortened to what the samples reach on either side so that the
+    /// window stays centred. `at` itself (the reading at the measurement time) where no
+    /// sample lies within.
     pub(super) fn centred_mean(&self, at: &ImuSample, ahead: &[ImuSample]) -> ImuSample {
         let Some(first) = self.seen.front() else { return *at };
         let last = ahead.last().or(self.seen.back()).expect("seen is not empty");
@@ -62,7 +64,7 @@ impl ImuWindow {
         let (lo, hi) = (at.t.plus_seconds(-h), at.t.plus_seconds(h));
         let seen = self.seen.iter().filter(|s| s.t >= lo && s.t <= hi);
         let within = seen.chain(ahead.iter().take_while(|s| s.t <= hi).filter(|s| s.t >= lo));
-        let (mut accel, mut gyro, mut n) = (at.accel * 0.0, at.gyro * 0.0, 0usize);
+        let (mut accel, mut gyro, mut n) = (Vector3::zeros(), Vector3::zeros(), 0usize);
         for s in within {
             accel += s.accel;
             gyro += s.gyro;
@@ -79,7 +81,6 @@ impl ImuWindow {
 mod tests {
     use super::*;
     use eskf::Time;
-    use nalgebra::Vector3;
 
     /// Samples at 100 Hz whose x acceleration is their time in seconds.
     fn ramp(from_s: f64, to_s: f64) -> Vec<ImuSample> {
