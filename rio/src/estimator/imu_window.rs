@@ -63,7 +63,9 @@ impl ImuWindow {
         }
         let (lo, hi) = (at.t.plus_seconds(-h), at.t.plus_seconds(h));
         let seen = self.seen.iter().filter(|s| s.t >= lo && s.t <= hi);
-        let within = seen.chain(ahead.iter().take_while(|s| s.t <= hi).filter(|s| s.t >= lo));
+        // A non-finite reading ahead (a driver fault the estimator will skip) is left out.
+        let ahead = ahead.iter().take_while(|s| s.t <= hi).filter(|s| s.t >= lo && is_finite(s));
+        let within = seen.chain(ahead);
         let (mut accel, mut gyro, mut n) = (Vector3::zeros(), Vector3::zeros(), 0usize);
         for s in within {
             accel += s.accel;
@@ -75,6 +77,10 @@ impl ImuWindow {
             n => ImuSample { t: at.t, accel: accel / n as f64, gyro: gyro / n as f64 },
         }
     }
+}
+
+fn is_finite(s: &ImuSample) -> bool {
+    s.accel.iter().chain(s.gyro.iter()).all(|c| c.is_finite())
 }
 
 #[cfg(test)]
@@ -140,6 +146,19 @@ mod tests {
         samples.iter().for_each(|s| none.record(*s));
         assert!(!none.is_active());
         assert_eq!(none.centred_mean(&at(0.5), &[]).accel, at(0.5).accel);
+    }
+
+    #[test]
+    fn a_non_finite_reading_ahead_is_left_out() {
+        let mut samples = ramp(0.0, 2.0);
+        let split = samples.iter().position(|s| s.t > Time::from_secs_f64(1.0)).unwrap();
+        samples[split + 3].accel.x = f64::NAN;
+        samples[split + 4].gyro.y = f64::INFINITY;
+        let mut window = ImuWindow::new(0.5);
+        samples[..split].iter().for_each(|s| window.record(*s));
+        let mean = window.centred_mean(&at(1.0), &samples[split..]);
+        assert!(mean.accel.iter().chain(mean.gyro.iter()).all(|c| c.is_finite()));
+        assert!((mean.accel.x - 1.0).abs() < 0.01, "{}", mean.accel.x);
     }
 
     #[test]
