@@ -77,7 +77,7 @@ impl ScanStage for PlanarDopplerStage {
             return Ok(());
         }
         let (sigma, beam) = (self.config.doppler_sigma, self.config.max_elevation);
-        let mut model = PlanarDoppler::new(ctx.blocks, ctx.imu_sample.gyro, &points, sigma, beam)?;
+        let mut model = PlanarDoppler::new(ctx.blocks, ctx.imu_smoothed.gyro, &points, sigma, beam)?;
         model.probability = self.config.gate_probability;
         let update = ctx.filter.update(&model)?;
         report.updates = rio::stages::counts(&update);

@@ -35,6 +35,7 @@ pub struct RioConfig {
     pub landmarks: LandmarkConfig,
     pub calibration: CalibrationConfig,
     pub time_offset: TimeOffsetConfig,
+    pub scan_imu: ScanImuConfig,
     pub consistency: ConsistencyConfig,
     pub updates: UpdateSwitches,
     pub online: OnlineConfig,
@@ -57,6 +58,7 @@ impl Default for RioConfig {
             landmarks: LandmarkConfig::default(),
             calibration: CalibrationConfig::default(),
             time_offset: TimeOffsetConfig::default(),
+            scan_imu: ScanImuConfig::default(),
             consistency: ConsistencyConfig::default(),
             updates: UpdateSwitches::default(),
             online: OnlineConfig::default(),
@@ -395,27 +397,11 @@ pub struct TimeOffsetConfig {
     /// frames take 18.5 ms, the estimate settles at 15.0 ± 3.5 ms, 14.6 ms from the Doppler
     /// update alone (docs/rio-models.md, "Radar time offset").
     pub estimate_when_trigger_timed: bool,
-    /// Width of the window, centred on a scan's measurement time, over which the IMU's
-    /// readings are averaged for the acceleration that carries `δt` into the Doppler
-    /// update, s. A single noisy accelerometer sample there is errors-in-variables: on a
-    /// consumer IMU (0.03 m/s²/√Hz) it scatters the estimate by 20–30 ms with a σ of
-    /// 0.9 ms; a window reaching only into the past biases it by −80 ms and more. Centred,
-    /// 0.5 s wide, the scatter is that of the true acceleration (docs/rio-models.md, "Radar
-    /// time offset"). The scan's updates then wait for half the window of IMU samples
-    /// after it (the online output is predicted through them, docs/flight-stack.md).
-    /// Default 0.5; 0: the IMU sample at the measurement time.
-    pub acceleration_window_s: f64,
 }
 
 impl Default for TimeOffsetConfig {
     fn default() -> Self {
-        TimeOffsetConfig {
-            estimate: false,
-            initial_s: 0.0,
-            prior_sigma_s: 0.05,
-            estimate_when_trigger_timed: true,
-            acceleration_window_s: 0.5,
-        }
+        TimeOffsetConfig { estimate: false, initial_s: 0.0, prior_sigma_s: 0.05, estimate_when_trigger_timed: true }
     }
 }
 
@@ -430,21 +416,55 @@ impl TimeOffsetConfig {
         switch_on
     }
 
-    /// How many seconds of IMU samples after a scan its updates wait for: half the
-    /// acceleration window when `δt` is estimated, else none.
-    pub fn imu_lookahead_s(&self) -> f64 {
-        if self.estimate {
-            0.5 * self.acceleration_window_s
-        } else {
-            0.0
-        }
-    }
-
     /// How far before a scan's stamp its measurement may lie, s (3σ of the prior, or the
     /// fixed offset): a batch run hands scans to the estimator this early.
     pub fn lookahead_s(&self) -> f64 {
         let spread = if self.estimate { 3.0 * self.prior_sigma_s } else { 0.0 };
         (spread - self.initial_s).max(0.0)
+    }
+}
+
+/// The IMU's readings at a scan's measurement time, where a model needs them rather than
+/// the propagation: means over windows centred on the measurement time
+/// (rio/src/estimator/imu_window.rs; docs/rio-models.md, "The IMU at a scan"). One sample's
+/// noise in a model's Jacobian is errors in the variables: the noise is in the prediction
+/// too, and the estimate follows it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ScanImuConfig {
+    /// Width of the window for the angular rate, s: the lever arm's velocity `ω × t_IR` in
+    /// the Doppler update, and the clone's rate with the time offset estimated. From the
+    /// sample at the scan, a consumer gyro (0.003 rad/s/√Hz) shrinks the estimated
+    /// translation `t_IR` towards the IMU by half on a gentle flight. Default 0.05; 0: the
+    /// sample.
+    pub rate_window_s: f64,
+    /// Width of the window for the acceleration, s: the time offset's Jacobian in the
+    /// Doppler update (only with `time_offset.estimate`). From the sample at the scan, a
+    /// consumer accelerometer (0.03 m/s²/√Hz) scatters the offset by 20–30 ms with a σ of
+    /// 0.9 ms; a window reaching only into the past biases it by −80 ms and more. Default
+    /// 0.5; 0: the sample.
+    pub acceleration_window_s: f64,
+}
+
+impl Default for ScanImuConfig {
+    fn default() -> Self {
+        ScanImuConfig { rate_window_s: 0.05, acceleration_window_s: 0.5 }
+    }
+}
+
+impl ScanImuConfig {
+    /// The half widths of the rate's and the acceleration's windows, s (the acceleration's
+    /// 0 unless `offset_estimated`: nothing else reads it).
+    pub fn half_widths_s(&self, offset_estimated: bool) -> (f64, f64) {
+        let acceleration = if offset_estimated { self.acceleration_window_s } else { 0.0 };
+        (0.5 * self.rate_window_s, 0.5 * acceleration)
+    }
+
+    /// How many seconds of IMU samples after a scan its updates wait for: the wider half
+    /// window ([`half_widths_s`](Self::half_widths_s)).
+    pub fn lookahead_s(&self, offset_estimated: bool) -> f64 {
+        let (rate, acceleration) = self.half_widths_s(offset_estimated);
+        rate.max(acceleration)
     }
 }
 

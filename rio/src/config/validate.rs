@@ -93,9 +93,11 @@ impl RioConfig {
         c.test("time_offset.initial_s", t.initial_s, t.initial_s.is_finite(), "finite");
         if t.estimate {
             c.positive("time_offset.prior_sigma_s", t.prior_sigma_s);
-            let w = t.acceleration_window_s;
-            c.test("time_offset.acceleration_window_s", w, (0.0..=2.0).contains(&w), "in [0, 2] s");
         }
+        let w = &self.scan_imu;
+        c.test("scan_imu.rate_window_s", w.rate_window_s, (0.0..=1.0).contains(&w.rate_window_s), "in [0, 1] s");
+        let a = w.acceleration_window_s;
+        c.test("scan_imu.acceleration_window_s", a, (0.0..=2.0).contains(&a), "in [0, 2] s");
         c.non_negative("online.max_scan_delay_s", self.online.max_scan_delay_s);
         if let Some(budget) = self.online.scan_budget_ms {
             c.non_negative("online.scan_budget_ms", budget);

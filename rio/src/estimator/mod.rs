@@ -63,7 +63,7 @@ pub struct RioEstimator {
     last_imu: ImuSample,
     /// The IMU samples since the previous scan (StageContext::recent_imu).
     recent_imu: Vec<ImuSample>,
-    /// The IMU samples around a scan's measurement time (time_offset.acceleration_window_s).
+    /// The IMU samples around a scan's measurement time (`[scan_imu]`).
     imu_window: ImuWindow,
     /// Their mean at the current scan's measurement time (StageContext::imu_smoothed).
     smoothed_imu: ImuSample,
@@ -99,7 +99,8 @@ impl RioEstimator {
             &[blocks.imu.position.any(), blocks.imu.orientation.any()],
             config.clones.count.max(1),
         );
-        let imu_window = ImuWindow::new(2.0 * config.time_offset.imu_lookahead_s());
+        let (rate_half, acceleration_half) = config.scan_imu.half_widths_s(config.time_offset.estimate);
+        let imu_window = ImuWindow::new(rate_half, acceleration_half);
         let mut est = RioEstimator {
             process: ImuProcessModel::new(blocks.imu, config.imu),
             config,

@@ -62,11 +62,10 @@ impl RioEstimator {
     }
 
     /// [`push_imu`](Self::push_imu), with `ahead` the IMU samples already received after
-    /// `sample` (in time order): with the time offset estimated, a scan's acceleration is
-    /// averaged over a window centred on it (`time_offset.acceleration_window_s`), as far
-    /// as the samples seen and these reach. A caller holding
-    /// [`TimeOffsetConfig::imu_lookahead_s`](crate::config::TimeOffsetConfig::imu_lookahead_s)
-    /// of samples ahead gives every scan the whole window (rio::online does).
+    /// `sample` (in time order): a scan's angular rate and acceleration are averaged over
+    /// windows centred on it (`[scan_imu]`), as far as the samples seen and these reach.
+    /// A caller holding [`ScanImuConfig::lookahead_s`](crate::config::ScanImuConfig::lookahead_s)
+    /// of samples ahead gives every scan its whole windows (rio::online does).
     pub fn push_imu_seeing(&mut self, sample: ImuSample, ahead: &[ImuSample]) -> Result<Vec<ScanReport>> {
         if sample.t <= self.last_imu.t {
             self.warnings.push(EstimatorWarning::ImuNotAfter { t: sample.t, last: self.last_imu.t });

@@ -41,12 +41,13 @@ pub struct StageContext<'a> {
     pub blocks: &'a EstimatorBlocks,
     /// The stochastic clones of past poses (the current scan's is the newest).
     pub clones: &'a CloneFifo,
-    /// The IMU sample at the state's time (its gyro reading gives the lever-arm velocity).
+    /// The IMU sample at the state's time (interpolated at the scan's measurement time).
     pub imu_sample: ImuSample,
-    /// The IMU's mean reading over `time_offset.acceleration_window_s` centred on the
-    /// scan's measurement time (`imu_sample` itself when the time offset is not estimated):
-    /// the acceleration and rate the time offset's Jacobians use (docs/rio-models.md,
-    /// "Radar time offset").
+    /// The IMU at the scan's measurement time as the models read it: its rate the mean
+    /// over `scan_imu.rate_window_s` centred there (the lever arm's velocity, the clone's
+    /// rate), its acceleration the mean over `scan_imu.acceleration_window_s` (the time
+    /// offset's Jacobian; `imu_sample`'s when the offset is not estimated). One sample's
+    /// noise there is errors in the variables (docs/rio-models.md, "The IMU at a scan").
     pub imu_smoothed: ImuSample,
     /// The IMU samples since the previous scan, oldest first, up to `imu_sample`.
     pub recent_imu: &'a [ImuSample],

@@ -13,10 +13,10 @@
 //!
 //! Fusing late scans this way gives exactly the estimate of in-order delivery with the same
 //! delay; the price is that a scan's correction reaches the output `max_scan_delay_s` after
-//! the scan. With the radar time offset estimated the horizon is at least half the
-//! acceleration window (`time_offset.acceleration_window_s`), whose later half the filter
-//! needs at each scan. The batch `rio run` path uses this interface with delay 0, where the
-//! output is the filter state itself, the recording supplying the samples ahead.
+//! the scan. The horizon is at least the later half of the windows the filter averages
+//! the IMU over around each scan (`[scan_imu]`: 25 ms, 0.25 s with the radar time offset
+//! estimated). The batch `rio run` path uses this interface with delay 0, where the output
+//! is the filter state itself, the recording supplying the samples ahead.
 
 mod estimate;
 mod output;
@@ -53,11 +53,11 @@ impl OnlineEstimator {
     /// radar extrinsics `extrinsics` (the initial guess when calibration is estimated).
     /// `config.online` sets the delay and the processing budget.
     ///
-    /// With the radar time offset estimated the filter runs at least
-    /// [`imu_lookahead_s`](crate::config::TimeOffsetConfig::imu_lookahead_s) behind, so that
-    /// each scan's acceleration is averaged over a window centred on it.
+    /// The filter runs at least [`ScanImuConfig::lookahead_s`](crate::config::ScanImuConfig::lookahead_s)
+    /// behind, so that each scan's IMU readings are averaged over windows centred on it.
     pub fn new(config: RioConfig, init: &ImuInit, first_sample: ImuSample, extrinsics: &Extrinsics) -> Result<Self> {
-        let horizon_s = config.online.max_scan_delay_s.max(config.time_offset.imu_lookahead_s());
+        let lookahead_s = config.scan_imu.lookahead_s(config.time_offset.estimate);
+        let horizon_s = config.online.max_scan_delay_s.max(lookahead_s);
         Self::with_horizon(config, init, first_sample, extrinsics, horizon_s)
     }
 

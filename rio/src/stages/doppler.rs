@@ -188,7 +188,7 @@ impl DopplerStage {
             imu.orientation,
             imu.gyro_bias,
             &ctx.blocks.extrinsics,
-            &ctx.imu_sample.gyro,
+            &ctx.imu_smoothed.gyro,
         )?;
         Ok(match unwrap_points(points, &v_r, &self.config.unwrap) {
             Ok(u) => {
@@ -255,7 +255,7 @@ impl DopplerStage {
     ) -> Result<()> {
         match self.config.model {
             DopplerModel::PerPoint => {
-                let (gyro, sigma) = (ctx.imu_sample.gyro, self.config.radar.doppler_sigma_m_s);
+                let (gyro, sigma) = (ctx.imu_smoothed.gyro, self.config.radar.doppler_sigma_m_s);
                 let mut model = DopplerVelocity::new(&ctx.blocks.imu, ctx.blocks.extrinsics, gyro, inliers, sigma)?
                     .gated(self.config.gate_probability)?;
                 model.point_noise = Some(self.config.radar.point_noise());
@@ -278,7 +278,7 @@ impl DopplerStage {
         noise: &EgoVelocityNoise,
         report: &mut StageReport,
     ) -> Result<()> {
-        let (blocks, state, gyro) = (ctx.blocks, ctx.filter.state(), ctx.imu_sample.gyro);
+        let (blocks, state, gyro) = (ctx.blocks, ctx.filter.state(), ctx.imu_smoothed.gyro);
         let calibrated = self.direction_calibrated(ctx.imu_sample.t);
         report.set("direction_calibrated", if calibrated { 1.0 } else { 0.0 });
         let fitted = match calibrated {
@@ -347,7 +347,7 @@ impl DopplerStage {
         inliers: &[RadarPoint],
         noise: &EgoVelocityNoise,
     ) -> Result<(Vector3<f64>, EgoVelocity)> {
-        let (blocks, state, gyro) = (ctx.blocks, ctx.filter.state(), ctx.imu_sample.gyro);
+        let (blocks, state, gyro) = (ctx.blocks, ctx.filter.state(), ctx.imu_smoothed.gyro);
         let plain_noise = EgoVelocityNoise { direction_scale: 0.0, unmodelled_attenuation: 0.0, ..*noise };
         let plain = EgoVelocity::from_points_with(state, &blocks.imu, blocks.extrinsics, gyro, inliers, &plain_noise)?;
         let (learnt, capped) = (self.noise_level.learnt_direction_scale(), self.noise_level.direction_scale());
@@ -446,8 +446,8 @@ impl DopplerStage {
 /// How the radar velocity moves with the time offset at this scan (models::TimeShift):
 /// `dv_R/dt = R_IRᵀ (f − b_a + R_WIᵀ g − ω × R_WIᵀ v)`, the body-frame acceleration of
 /// the IMU seen in the radar frame (the lever arm's `ω̇ × t_IR` is left out: the gyro
-/// does not measure `ω̇`), from the IMU's mean over a window centred on the scan
-/// (StageContext::imu_smoothed: one sample's noise there is errors-in-variables).
+/// does not measure `ω̇`), from the IMU's means over windows centred on the scan
+/// (StageContext::imu_smoothed: one sample's noise there is errors in the variables).
 fn time_shift(ctx: &StageContext) -> Result<Option<TimeShift>> {
     let Some(block) = ctx.blocks.time_offset else { return Ok(None) };
     let state = ctx.filter.state();

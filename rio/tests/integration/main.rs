@@ -2,6 +2,7 @@
 //! links the crate's dependencies into one test executable instead of one per file.
 //! Run one file's tests with `cargo test --test integration <module>::`.
 
+mod calibration_consumer_imu;
 mod calibration_convergence;
 mod calibration_rerun;
 mod corridor_barometer;

@@ -140,7 +140,10 @@ fn late_scans_give_the_in_order_estimate() {
 fn without_a_horizon_late_scans_are_fused_at_the_filter_time() {
     let sim = flight(4);
     let late = deliver_late(&sensor_records(&sim), 0.1);
-    let (mut est, first) = estimator(&sim, delayed(0.0));
+    // No horizon at all: not even the 25 ms of the gyro's window around each scan.
+    let mut config = delayed(0.0);
+    config.scan_imu.rate_window_s = 0.0;
+    let (mut est, first) = estimator(&sim, config);
     let mut warned = 0;
     for r in &late {
         match r {
@@ -270,7 +273,7 @@ fn bad_online_settings_are_errors() {
 }
 
 /// With the radar time offset estimated the horizon holds half the acceleration window
-/// (time_offset.acceleration_window_s), so a stream fuses each scan with the same samples
+/// (scan_imu.acceleration_window_s), so a stream fuses each scan with the same samples
 /// around it as a run over the whole recording: the two end in the same state and offset.
 #[test]
 fn with_the_offset_estimated_a_stream_sees_the_window_a_recording_gives() {

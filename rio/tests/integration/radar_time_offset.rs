@@ -9,7 +9,7 @@
 //!   and does not make a 30 ms offset worse than leaving it alone.
 //! - A consumer-grade IMU (the defaults' 0.03 m/s²/√Hz): the offset is within three of
 //!   its own σ. The Doppler model's `δt` Jacobian is the radar's acceleration, averaged
-//!   over a window centred on the scan (`time_offset.acceleration_window_s`); from the one
+//!   over a window centred on the scan (`scan_imu.acceleration_window_s`); from the one
 //!   sample at the scan, whose noise is three times the flight's acceleration, the same
 //!   runs ended 29 and 4 ms off with a σ of 0.9 ms.
 
