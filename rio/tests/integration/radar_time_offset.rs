@@ -11,7 +11,7 @@
 //!   its own σ. The Doppler model's `δt` Jacobian is the radar's acceleration, averaged
 //!   over a window centred on the scan (`scan_imu.acceleration_window_s`); from the one
 //!   sample at the scan, whose noise is three times the flight's acceleration, the same
-//!   runs ended 29 and 4 ms off with a σ of 0.9 ms.
+//!   runs ended 29 and 5 ms off with a σ of 0.9 ms.
 
 use rio::RioConfig;
 use rio_batch::run::{run, RunOutput, Start};
