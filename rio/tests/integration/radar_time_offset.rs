@@ -7,6 +7,8 @@
 //!   distance models through the scan's clone, taken at `t + δt`.
 //! - Noisy data on the defaults: estimating the offset costs nothing when there is none,
 //!   and does not make a 30 ms offset worse than leaving it alone.
+//! - A livelier flight (0.55 m/s² RMS acceleration): a 30 ms offset is estimated within
+//!   2 ms, and the drift is no worse than with exact stamps.
 //! - A consumer-grade IMU (the defaults' 0.03 m/s²/√Hz): the offset is within three of
 //!   its own σ. The Doppler model's `δt` Jacobian is the radar's acceleration, averaged
 //!   over a window centred on the scan (`scan_imu.acceleration_window_s`); from the one
@@ -99,4 +101,42 @@ fn a_consumer_imu_leaves_the_offset_within_its_sigma() {
         );
         assert!((estimated - offset).abs() < 3.0 * sigma, "seed {seed}: {estimated} ± {sigma} s for {offset} s");
     }
+}
+
+/// A livelier random flight (0.55 m/s² RMS acceleration, about 190 s) holds the
+/// information the gentle mission lacks: on the defaults, seeds 1–4 with their stamps
+/// 30 ms late end 28.3, 30.4, 29.9 and 30.6 ms (σ 1.2 ms), and their final drift (mean
+/// 0.117 %) is no worse than with exact stamps and no offset estimated (0.128 %).
+#[test]
+fn a_lively_flight_gives_the_offset_within_2_ms_at_no_cost_in_drift() {
+    let (mut exact, mut late) = (Vec::new(), Vec::new());
+    for seed in 1..=4 {
+        for offset in [0.0, OFFSET_S] {
+            let mut cfg = SimConfig { seed, scenario: Scenario::Random, ..SimConfig::default() };
+            cfg.radar.time_offset_s = offset;
+            cfg.random_flight.cruise_speed_m_s = 1.2;
+            cfg.random_flight.turn_sigma_deg = 25.0;
+            cfg.random_flight.climb_sigma_m = 0.1;
+            cfg.random_flight.yaw_sigma_deg = 10.0;
+            let sim = simulate(&cfg).unwrap();
+            let mut config = EstimatorNoise::Defaults.apply(&sim.config, RioConfig::default());
+            config.time_offset.estimate = offset > 0.0;
+            let out = run(&sim.records(), &config, &sim.extrinsics, Start::Rest { reference: None }).unwrap();
+            let drift = final_drift_percent(&out, &sim.ground_truth);
+            let estimated = estimated_offset(&out);
+            println!(
+                "lively flight seed {seed}, {:.0} ms late: {:.2} ms, drift {drift:.3} %",
+                offset * 1e3,
+                estimated * 1e3
+            );
+            if offset > 0.0 {
+                assert!((estimated - offset).abs() < 0.002, "seed {seed}: {estimated} s for {offset} s");
+                late.push(drift);
+            } else {
+                exact.push(drift);
+            }
+        }
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    assert!(mean(&late) <= mean(&exact) + 0.02, "drift {late:?} late against {exact:?} exact");
 }
