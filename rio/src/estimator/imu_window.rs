@@ -84,7 +84,7 @@ impl ImuWindow {
         let (lo, hi) = (at.t.plus_seconds(-h), at.t.plus_seconds(h));
         let seen = self.seen.iter().filter(|s| s.t >= lo && s.t <= hi);
         // A non-finite reading ahead (a driver fault the estimator will skip) is left out.
-        let ahead = ahead.iter().take_while(|s| s.t <= hi).filter(|s| s.t >= lo && is_finite(s));
+        let ahead = ahead.iter().take_while(|s| s.t <= hi).filter(|s| s.t >= lo && s.is_finite());
         let (mut accel, mut gyro, mut n) = (Vector3::zeros(), Vector3::zeros(), 0usize);
         for s in seen.chain(ahead) {
             accel += s.accel;
@@ -93,10 +93,6 @@ impl ImuWindow {
         }
         (n > 0).then(|| ImuSample { t: at.t, accel: accel / n as f64, gyro: gyro / n as f64 })
     }
-}
-
-fn is_finite(s: &ImuSample) -> bool {
-    s.accel.iter().chain(s.gyro.iter()).all(|c| c.is_finite())
 }
 
 #[cfg(test)]
@@ -193,7 +189,7 @@ mod tests {
         let mut window = ImuWindow::new(0.25, 0.25);
         samples[..split].iter().for_each(|s| window.record(*s));
         let mean = window.centred_mean(&at(1.0), &samples[split..]);
-        assert!(mean.accel.iter().chain(mean.gyro.iter()).all(|c| c.is_finite()));
+        assert!(mean.is_finite());
         assert!((mean.accel.x - 1.0).abs() < 0.01, "{}", mean.accel.x);
     }
 

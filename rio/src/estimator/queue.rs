@@ -71,7 +71,7 @@ impl RioEstimator {
             self.warnings.push(EstimatorWarning::ImuNotAfter { t: sample.t, last: self.last_imu.t });
             return Ok(Vec::new());
         }
-        if !(sample.accel.iter().chain(sample.gyro.iter()).all(|c| c.is_finite())) {
+        if !sample.is_finite() {
             // A driver fault: skip it; the next good sample propagates over the hole.
             self.warnings.push(EstimatorWarning::ImuNonFinite { t: sample.t });
             return Ok(Vec::new());

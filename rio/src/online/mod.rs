@@ -112,7 +112,7 @@ impl OnlineEstimator {
     /// caller has them (a recording): the filter's window around each scan reaches into
     /// them where the buffer holds nothing newer (RioEstimator::push_imu_seeing).
     pub fn push_imu_seeing(&mut self, sample: ImuSample, ahead: &[ImuSample]) -> Result<Vec<ScanReport>> {
-        if sample.t <= self.newest.t || !sample.accel.iter().chain(sample.gyro.iter()).all(|c| c.is_finite()) {
+        if sample.t <= self.newest.t || !sample.is_finite() {
             // The filter skips it with its warning.
             return self.core.push_imu(sample);
         }

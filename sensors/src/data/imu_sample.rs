@@ -10,3 +10,10 @@ pub struct ImuSample {
     /// Angular rate of the IMU frame relative to the world, IMU frame, rad/s.
     pub gyro: Vector3<f64>,
 }
+
+impl ImuSample {
+    /// Every reading finite (a driver fault otherwise; the estimator skips such a sample).
+    pub fn is_finite(&self) -> bool {
+        self.accel.iter().chain(self.gyro.iter()).all(|c| c.is_finite())
+    }
+}
