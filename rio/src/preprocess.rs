@@ -37,6 +37,10 @@ pub struct PointFilterConfig {
     /// None: no intensity gate. Applied only to points that carry an intensity;
     /// points without one are kept.
     pub min_intensity: Option<f64>,
+    /// Move an angle gate out where the radar's static scene shows it sees wider: more
+    /// than 5 % of its static detections beyond the gate (rio::doppler::field_of_view).
+    /// The gate is then the scene's extent plus three configured angular σ. Default true.
+    pub learn_field_of_view: bool,
 }
 
 impl Default for PointFilterConfig {
@@ -47,6 +51,7 @@ impl Default for PointFilterConfig {
             max_abs_azimuth_deg: 65.0,
             max_abs_elevation_deg: 25.0,
             min_intensity: None,
+            learn_field_of_view: true,
         }
     }
 }

@@ -85,6 +85,19 @@ pub fn select_static(
     })
 }
 
+/// The indices of the points of `points` whose standardised residual at the static
+/// velocity `velocity` lies within `±band` (the selection's `g · ŝ`): the static scene's
+/// detections among points the selection did not see, such as those beyond an angle gate.
+pub fn agreeing(
+    points: &[RadarPoint],
+    velocity: &Vector3<f64>,
+    spread: &dyn Fn(&RadarPoint, &Vector3<f64>) -> f64,
+    band: f64,
+) -> Vec<usize> {
+    let standardised = standardise(points, velocity, spread);
+    (0..points.len()).filter(|&i| standardised[i].is_some_and(|t| t.abs() <= band)).collect()
+}
+
 /// `r_i / s_i` of every point (None where the direction or the spread is undefined).
 fn standardise(
     points: &[RadarPoint],
@@ -179,6 +192,18 @@ mod tests {
         let s = select_static(&points, &(0..40).collect::<Vec<_>>(), &|_, _| 0.05, 2.576, 6).unwrap();
         assert_eq!(s.indices, (0..40).collect::<Vec<_>>());
         assert!((s.velocity - v).norm() < 1e-9 && s.scale < 1e-6);
+    }
+
+    #[test]
+    fn the_points_agreeing_with_a_static_velocity_are_the_static_ones() {
+        let v = Vector3::new(0.9, -0.2, 0.3);
+        let points = scan(&v, 60, 0.05, 40, 4);
+        let agree = agreeing(&points, &v, &|_, _| 0.05, 2.576);
+        let statics = agree.iter().filter(|&&i| i < 60).count();
+        assert!(statics >= 57, "{statics} of 60 static points agree");
+        // Ghosts uniform in ±2 m/s fall in the ±0.13 m/s band about 7 % of the time.
+        assert!(agree.len() - statics <= 6, "{} ghosts agree", agree.len() - statics);
+        assert!(agreeing(&points, &v, &|_, _| f64::NAN, 2.576).is_empty());
     }
 
     #[test]

@@ -5,9 +5,10 @@
 use super::counts;
 use crate::config::{DopplerModel, RadarNoiseConfig, RioConfig};
 use crate::doppler::direction_prior::DirectionPrior;
+use crate::doppler::field_of_view::{AngleGates, FieldOfView};
 use crate::doppler::noise_level::{DopplerNoiseLevel, ScanResiduals, MAX_DIRECTION_SCALE, MAX_PREDICTION_EXCESS};
-use crate::doppler::ransac::{estimate_ego_velocity, RansacConfig};
-use crate::doppler::static_points::{clipped_variance, select_static};
+use crate::doppler::ransac::{estimate_ego_velocity, EgoVelocityEstimate, RansacConfig};
+use crate::doppler::static_points::{agreeing, clipped_variance, select_static, StaticSelection};
 use crate::doppler::unwrap::{unwrap_points, DopplerUnwrapConfig};
 use crate::estimator::{EstimatorWarning, ScanData, ScanStage, StageContext, StageReport, UpdateCounts};
 use crate::matching::merge::merge_close_detections;
@@ -16,6 +17,7 @@ use crate::models::{
     direction_covariance, DopplerRow, DopplerVelocity, EgoVelocity, EgoVelocityNoise, PointNoise, SphericalSigmas,
     TimeShift,
 };
+use crate::preprocess::PointFilterConfig;
 use eskf::Result;
 use nalgebra::Vector3;
 use sensors::imu::GRAVITY;
@@ -63,6 +65,9 @@ pub struct DopplerStageConfig {
     /// `[association] merge_within`: the static points published to the matching stages are
     /// merged this close (rio::matching::merge).
     pub merge_within: f64,
+    /// `[preprocess]`: the angle gates, and whether the static scene may move them
+    /// (doppler::field_of_view).
+    pub preprocess: PointFilterConfig,
 }
 
 impl DopplerStageConfig {
@@ -76,6 +81,7 @@ impl DopplerStageConfig {
             gate_probability: config.gating.doppler,
             reset_after: config.updates.doppler_reset_after_scans,
             merge_within: config.association.merge_within,
+            preprocess: config.preprocess.clone(),
         }
     }
 }
@@ -96,6 +102,8 @@ pub struct DopplerStage {
     beyond_first_order: bool,
     /// Since when the learnt angular noise has been beyond the hand-over level (None: it is not).
     above_since: Option<eskf::Time>,
+    /// The field of view the static scenes show (None: the configured gates hold).
+    field_of_view: Option<FieldOfView>,
 }
 
 impl DopplerStage {
@@ -108,6 +116,12 @@ impl DopplerStage {
             noise_level = noise_level.starting_at_direction_scale(MAX_DIRECTION_SCALE);
         }
         let directions = DirectionPrior::new();
+        let field_of_view = match (config.preprocess.learn_field_of_view, config.radar.point_noise()) {
+            (true, PointNoise::Spherical(s)) => {
+                Some(FieldOfView::new(&config.preprocess, s.azimuth.to_degrees(), s.elevation.to_degrees()))
+            }
+            _ => None,
+        };
         DopplerStage {
             config,
             noise_level,
@@ -115,6 +129,7 @@ impl DopplerStage {
             directions,
             beyond_first_order: false,
             above_since: None,
+            field_of_view,
         }
     }
 
@@ -136,33 +151,44 @@ impl ScanStage for DopplerStage {
         for key in ["ransac_inliers", "static_points", "doppler_scale", "doppler_nis", "direction_calibrated"] {
             report.set(key, 0.0);
         }
+        self.admit_within_learnt_gates(scan, report);
         if self.config.model != DopplerModel::PerPoint {
             self.directions.observe(&scan.points, &scan.outside_angles);
         }
-        scan.points = self.unwrap(ctx, &scan.points, report)?;
-        let seed = match estimate_ego_velocity(&scan.points, &self.config.ransac, ctx.scan_index) {
-            Ok(est) => est.inliers,
+        let predicted = self.predicted_radar_velocity(ctx)?;
+        scan.points = self.unwrap(&predicted, &scan.points, report);
+        let ransac = match estimate_ego_velocity(&scan.points, &self.config.ransac, ctx.scan_index) {
+            Ok(est) => est,
             Err(e) => {
                 report.note = Some(e.to_string());
                 return self.finish_report(report);
             }
         };
-        report.set("ransac_inliers", seed.len() as f64);
+        report.set("ransac_inliers", ransac.inliers.len() as f64);
         let band = eskf::chi2::quantile_cached(self.config.gate_probability, 1).sqrt();
         let noise = self.working_noise(clipped_variance(band));
         scan.learnt_doppler_sigma = Some(self.learnt_noise().0);
-        let (selected, scale) = self.select_static_points(&scan.points, seed, noise.doppler_sigma, band);
-        report.set("doppler_scale", scale);
-        report.set("static_points", selected.len() as f64);
-        let inliers: Vec<RadarPoint> = selected.iter().map(|&i| scan.points[i]).collect();
+        let selection = self.select_static_points(&scan.points, &ransac, noise.doppler_sigma, band);
+        report.set("doppler_scale", selection.scale);
+        report.set("static_points", selection.indices.len() as f64);
+        let inliers: Vec<RadarPoint> = selection.indices.iter().map(|&i| scan.points[i]).collect();
         let candidates = scan.points.len();
         let detections = merge_close_detections(&inliers, &self.config.radar.point_noise(), self.config.merge_within)?;
         scan.set_static_points(Some(detections));
-        if scale > MAX_SCATTER_RATIO {
+        if selection.scale > MAX_SCATTER_RATIO {
             // No static scene: a chance consensus of clutter. Neither updated nor learnt from.
             report.updates.rejected = inliers.len();
-            report.warnings.push(EstimatorWarning::NotStaticScene { scale });
-        } else if self.config.update {
+            report.warnings.push(EstimatorWarning::NotStaticScene { scale: selection.scale });
+            return self.finish_report(report);
+        }
+        if self.field_of_view.is_some() {
+            let beyond =
+                self.static_beyond_gate(&predicted, &scan.outside_angles, &selection, noise.doppler_sigma, band);
+            if let Some(fov) = self.field_of_view.as_mut() {
+                fov.observe(&inliers, &beyond);
+            }
+        }
+        if self.config.update {
             self.update(ctx, &inliers, candidates, &noise, report)?;
         }
         self.finish_report(report)
@@ -178,19 +204,40 @@ impl DopplerStage {
         Ok(())
     }
 
-    /// The points with their Dopplers unwrapped against the predicted radar velocity (the
-    /// points as they were when unwrapping is impossible, with a warning).
-    fn unwrap(&self, ctx: &StageContext, points: &[RadarPoint], report: &mut StageReport) -> Result<Vec<RadarPoint>> {
+    /// Moves the detections beyond the configured angle gates but within the learnt ones
+    /// (doppler::field_of_view) among the scan's points, and reports the gates.
+    fn admit_within_learnt_gates(&self, scan: &mut ScanData, report: &mut StageReport) {
+        let configured = AngleGates {
+            azimuth_deg: self.config.preprocess.max_abs_azimuth_deg,
+            elevation_deg: self.config.preprocess.max_abs_elevation_deg,
+        };
+        let gates = self.field_of_view.as_ref().map_or(configured, FieldOfView::gates);
+        report.set("azimuth_gate_deg", gates.azimuth_deg);
+        report.set("elevation_gate_deg", gates.elevation_deg);
+        if gates != configured {
+            let (admitted, beyond) = std::mem::take(&mut scan.outside_angles).into_iter().partition(|p| gates.admit(p));
+            scan.outside_angles = beyond;
+            scan.points.extend::<Vec<RadarPoint>>(admitted);
+        }
+    }
+
+    /// The radar velocity the filter predicts at the scan (radar frame).
+    fn predicted_radar_velocity(&self, ctx: &StageContext) -> Result<Vector3<f64>> {
         let (imu, state) = (&ctx.blocks.imu, ctx.filter.state());
-        let v_r = radar_velocity(
+        radar_velocity(
             state,
             imu.velocity,
             imu.orientation,
             imu.gyro_bias,
             &ctx.blocks.extrinsics,
             &ctx.imu_smoothed.gyro,
-        )?;
-        Ok(match unwrap_points(points, &v_r, &self.config.unwrap) {
+        )
+    }
+
+    /// The points with their Dopplers unwrapped against the predicted radar velocity (the
+    /// points as they were when unwrapping is impossible, with a warning).
+    fn unwrap(&self, predicted: &Vector3<f64>, points: &[RadarPoint], report: &mut StageReport) -> Vec<RadarPoint> {
+        match unwrap_points(points, predicted, &self.config.unwrap) {
             Ok(u) => {
                 report.set("unwrap_realiased", u.counts.realiased as f64);
                 u.points
@@ -199,31 +246,56 @@ impl DopplerStage {
                 report.warnings.push(EstimatorWarning::DopplerUnwrapSkipped { error: e });
                 points.to_vec()
             }
-        })
+        }
     }
 
-    /// RANSAC's consensus `seed` re-selected at the scan's noise level
-    /// (doppler::static_points), and the scale of its residuals (1 when not measured).
-    /// The selection's shape is the configured one: the scan's own scale sets its width.
-    /// (Shaped by the learnt level, a high estimate widens the band, the band admits
-    /// clutter, and the clutter raises the estimate: it ran to its cap.)
-    fn select_static_points(
+    /// The detections beyond the preprocessing's angle gate that belong to the static
+    /// scene: unwrapped as the scan's points are, within the selection's band of its
+    /// velocity. With the static points inside the gate they are the density the
+    /// expected true directions come from (doppler::direction_prior): a static point's
+    /// direction has the static scene's distribution, not the clutter's.
+    fn static_beyond_gate(
         &self,
-        points: &[RadarPoint],
-        seed: Vec<usize>,
+        predicted: &Vector3<f64>,
+        beyond: &[RadarPoint],
+        selection: &StaticSelection,
         doppler_sigma: f64,
         band: f64,
-    ) -> (Vec<usize>, f64) {
+    ) -> Vec<RadarPoint> {
+        let unwrapped =
+            unwrap_points(beyond, predicted, &self.config.unwrap).map_or_else(|_| beyond.to_vec(), |u| u.points);
+        let spread = self.residual_spread(doppler_sigma);
+        let agree = agreeing(&unwrapped, &selection.velocity, &spread, band * selection.scale);
+        agree.iter().map(|&i| unwrapped[i]).collect()
+    }
+
+    /// A point's predicted Doppler residual σ at a radar velocity: the Doppler noise and
+    /// its direction's, at the configured angular noise.
+    fn residual_spread(&self, doppler_sigma: f64) -> impl Fn(&RadarPoint, &Vector3<f64>) -> f64 {
         let configured = self.config.radar.point_noise();
-        let spread = |p: &RadarPoint, v: &Vector3<f64>| {
+        move |p: &RadarPoint, v: &Vector3<f64>| {
             let c =
                 direction_covariance(&p.position, &configured).map_or(f64::NAN, |s| (v.transpose() * s * v)[(0, 0)]);
             (doppler_sigma.powi(2) + c).sqrt()
-        };
-        match select_static(points, &seed, &spread, band, self.config.ransac.min_inliers) {
-            Some(s) => (s.indices, s.scale),
-            None => (seed, 1.0),
         }
+    }
+
+    /// RANSAC's consensus re-selected at the scan's noise level (doppler::static_points),
+    /// with the scale of its residuals (RANSAC's inliers, velocity and scale 1 where the
+    /// selection finds none). The selection's shape is the configured one: the scan's own
+    /// scale sets its width. (Shaped by the learnt level, a high estimate widens the band,
+    /// the band admits clutter, and the clutter raises the estimate: it ran to its cap.)
+    fn select_static_points(
+        &self,
+        points: &[RadarPoint],
+        ransac: &EgoVelocityEstimate,
+        doppler_sigma: f64,
+        band: f64,
+    ) -> StaticSelection {
+        let spread = self.residual_spread(doppler_sigma);
+        select_static(points, &ransac.inliers, &spread, band, self.config.ransac.min_inliers).unwrap_or_else(|| {
+            StaticSelection { indices: ransac.inliers.clone(), velocity: ransac.velocity, scale: 1.0 }
+        })
     }
 
     /// The radar noise the Doppler update weighs points with: the learnt level, never

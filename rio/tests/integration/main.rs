@@ -27,3 +27,4 @@ mod radar_time_offset;
 mod rest_start_noisy_imu;
 mod stages_barometer;
 mod stages_zero_velocity;
+mod wide_field_of_view;
