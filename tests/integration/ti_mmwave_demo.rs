@@ -59,18 +59,26 @@ fn two_second_means(t: &[f64], x: &[f64], t0: f64, windows: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The largest difference between the height of the run in `states` and the barometer's
+/// (barometer.csv of the run in `barometer`), as 2 s means relative to their first, m.
+fn worst_off_the_barometer(states: &Path, barometer: &Path) -> f64 {
+    let s = columns(&states.join("states.csv"), &["t", "pz"]);
+    let b = columns(&barometer.join("barometer.csv"), &["t", "height_m"]);
+    let (t, pz) = (&s[0], &s[1]);
+    let windows = ((t[t.len() - 1] - t[0]) / 2.0) as usize;
+    let est = two_second_means(t, pz, t[0], windows);
+    let baro = two_second_means(&b[0], &b[1], t[0], windows);
+    est.iter().zip(&baro).map(|(e, h)| ((e - est[0]) - (h - baro[0])).abs()).fold(0.0, f64::max)
+}
+
 #[test]
 fn the_real_recording_keeps_its_height_rests_still_and_keeps_its_dopplers() {
     let Some(bag) = bag() else { return };
     let out = run(&bag);
     let s = columns(&out.join("states.csv"), &["t", "px", "py", "pz", "vx", "vy"]);
-    let (t, pz) = (&s[0], &s[3]);
-    let b = columns(&out.join("barometer.csv"), &["t", "height_m"]);
+    let t = &s[0];
     // Height: within 0.5 m of the barometer's, both taken relative to their first window.
-    let windows = ((t[t.len() - 1] - t[0]) / 2.0) as usize;
-    let est = two_second_means(t, pz, t[0], windows);
-    let baro = two_second_means(&b[0], &b[1], t[0], windows);
-    let worst = est.iter().zip(&baro).map(|(e, h)| ((e - est[0]) - (h - baro[0])).abs()).fold(0.0, f64::max);
+    let worst = worst_off_the_barometer(&out, &out);
     eprintln!("height: worst 2 s mean off the barometer's {worst:.2} m");
     assert!(worst <= 0.5, "{worst} m off the barometer");
     // At rest before it is picked up (the first 11 s) and after it is put down (the last
@@ -80,7 +88,7 @@ fn the_real_recording_keeps_its_height_rests_still_and_keeps_its_dopplers() {
         &["t", "ransac_inliers", "doppler_accepted", "trail_accepted", "landmark_accepted"],
     );
     let at = |col: &Vec<f64>, x: f64| col[t.partition_point(|ti| *ti < x).min(t.len() - 1)];
-    let pos = |x: f64| nalgebra::Vector3::new(at(&s[1], x), at(&s[2], x), at(pz, x));
+    let pos = |x: f64| nalgebra::Vector3::new(at(&s[1], x), at(&s[2], x), at(&s[3], x));
     let end = scans[0][scans[0].len() - 1];
     for (name, rest) in [("first 11 s", t[0]..t[0] + 11.0), ("last 5 s", end - 5.0..end + 1.0)] {
         let times: Vec<f64> = scans[0].iter().copied().filter(|x| rest.contains(x)).collect();
@@ -103,24 +111,26 @@ fn the_real_recording_keeps_its_height_rests_still_and_keeps_its_dopplers() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
-/// Without the barometer the height rests on the radar and the IMU: within −0.5 to +0.6 m
-/// of the start throughout. The scans are timed by the trigger that starts their frame, so
-/// the estimator estimates where in the frame they were measured (`[time_offset]
+/// Without the barometer the height rests on the radar and the IMU: its 2 s means within
+/// 0.35 m of the barometer's (which the run with it writes) throughout (0.26 m measured;
+/// 0.41 m with the elevation gate held at the AWR1843's ±25°, docs/rio.md "A radar wider
+/// than the gate"). The scans are timed by the trigger that starts their frame, so the
+/// estimator estimates where in the frame they were measured (`[time_offset]
 /// estimate_when_trigger_timed`): about the middle of its 18.5 ms, and the summary says so.
 /// Timed at the trigger itself, the height sank to −0.82 m.
 #[test]
 fn without_the_barometer_the_height_holds_and_the_frame_offset_is_estimated() {
     let Some(bag) = bag() else { return };
     let (out, summary) = run_with(&bag, "no-baro", &["--ablation", "no-barometer"]);
-    let s = columns(&out.join("states.csv"), &["pz"]);
-    let (lo, hi) =
-        s[0].iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), z| (lo.min(z - s[0][0]), hi.max(z - s[0][0])));
-    eprintln!("without the barometer: height from {lo:.2} to {hi:.2} m of the start");
-    assert!(lo >= -0.5 && hi <= 0.6, "height from {lo} to {hi} m");
+    let (reference, _) = run_with(&bag, "baro-reference", &[]);
+    let worst = worst_off_the_barometer(&out, &reference);
+    eprintln!("without the barometer: worst 2 s mean off the barometer's {worst:.2} m");
+    assert!(worst <= 0.35, "{worst} m off the barometer");
     let line = summary.lines().find(|l| l.contains("radar time offset")).expect("the summary reports the offset");
     let offset: f64 = line.split_whitespace().nth(3).unwrap().parse().unwrap();
     eprintln!("{}", line.trim());
     assert!((5.0..=18.5).contains(&offset), "{offset} ms: within the 18.5 ms frame, about its middle");
     assert!(line.contains("timed by a trigger"), "{line}");
     let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(&reference);
 }
