@@ -181,13 +181,7 @@ impl ScanStage for DopplerStage {
             report.warnings.push(EstimatorWarning::NotStaticScene { scale: selection.scale });
             return self.finish_report(report);
         }
-        if self.field_of_view.is_some() {
-            let beyond =
-                self.static_beyond_gate(&predicted, &scan.outside_angles, &selection, noise.doppler_sigma, band);
-            if let Some(fov) = self.field_of_view.as_mut() {
-                fov.observe(&inliers, &beyond);
-            }
-        }
+        self.learn_field_of_view(&predicted, &scan.outside_angles, &inliers, &selection, noise.doppler_sigma, band);
         if self.config.update {
             self.update(ctx, &inliers, candidates, &noise, report)?;
         }
@@ -249,11 +243,25 @@ impl DopplerStage {
         }
     }
 
-    /// The detections beyond the preprocessing's angle gate that belong to the static
-    /// scene: unwrapped as the scan's points are, within the selection's band of its
-    /// velocity. With the static points inside the gate they are the density the
-    /// expected true directions come from (doppler::direction_prior): a static point's
-    /// direction has the static scene's distribution, not the clutter's.
+    /// Adds the scan's static scene to the field of view (doppler::field_of_view): its
+    /// static points `inliers` and those of the detections `beyond` the gates that agree
+    /// with its velocity.
+    fn learn_field_of_view(
+        &mut self,
+        predicted: &Vector3<f64>,
+        beyond: &[RadarPoint],
+        inliers: &[RadarPoint],
+        selection: &StaticSelection,
+        doppler_sigma: f64,
+        band: f64,
+    ) {
+        let Some(mut fov) = self.field_of_view.take() else { return };
+        fov.observe(inliers, &self.static_beyond_gate(predicted, beyond, selection, doppler_sigma, band));
+        self.field_of_view = Some(fov);
+    }
+
+    /// The detections beyond the angle gates that belong to the static scene: unwrapped as
+    /// the scan's points are, within the selection's band of its velocity.
     fn static_beyond_gate(
         &self,
         predicted: &Vector3<f64>,
