@@ -128,6 +128,12 @@ pub struct FilteredPoints {
     pub counts: PointFilterCounts,
 }
 
+/// `(azimuth, elevation)` of a radar-frame position, rad: `atan2(y, x)` and
+/// `atan2(z, hypot(x, y))`, the angles the gates of [`PointFilterConfig`] test.
+pub fn azimuth_elevation(p: &nalgebra::Vector3<f64>) -> (f64, f64) {
+    (p.y.atan2(p.x), p.z.atan2(p.x.hypot(p.y)))
+}
+
 /// Classifies one point: `Ok(())` if kept, else the first reason it fails.
 pub fn check_point(point: &RadarPoint, config: &PointFilterConfig) -> Result<(), PointRejection> {
     let p = &point.position;

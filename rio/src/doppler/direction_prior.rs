@@ -19,6 +19,7 @@
 //! only the inward-noisy detections near it) is no edge.
 
 use crate::models::SphericalSigmas;
+use crate::preprocess::azimuth_elevation;
 use nalgebra::Vector3;
 use sensors::RadarPoint;
 
@@ -204,7 +205,7 @@ impl DirectionPrior {
         self.weight *= keep;
         self.scans_since_refresh += 1;
         for p in inside.iter().chain(beyond) {
-            let (azimuth, elevation) = angles(&p.position);
+            let (azimuth, elevation) = azimuth_elevation(&p.position);
             self.azimuth.add(azimuth);
             self.elevation.add(elevation);
             self.weight += 1.0;
@@ -241,7 +242,7 @@ impl DirectionPrior {
         if !(position.iter().all(|c| c.is_finite()) && position.norm() > 0.0) {
             return None;
         }
-        let (azimuth, elevation) = angles(position);
+        let (azimuth, elevation) = azimuth_elevation(position);
         let (a, var_a) = self.azimuth.posterior(azimuth, sigmas.azimuth);
         let (e, var_e) = self.elevation.posterior(elevation, sigmas.elevation);
         // E[cos x] = cos m e^(−s²/2), E[sin x] = sin m e^(−s²/2) for x ~ N(m, s²).
@@ -249,11 +250,6 @@ impl DirectionPrior {
         let (cos_e, sin_e) = (e.cos() * ke, e.sin() * ke);
         Some(Vector3::new(cos_e * a.cos() * ka, cos_e * a.sin() * ka, sin_e))
     }
-}
-
-/// `(atan2(y, x), atan2(z, hypot(x, y)))`, rad.
-fn angles(p: &Vector3<f64>) -> (f64, f64) {
-    (p.y.atan2(p.x), p.z.atan2(p.x.hypot(p.y)))
 }
 
 #[cfg(test)]

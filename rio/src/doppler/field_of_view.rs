@@ -7,7 +7,7 @@
 //! detections lie beyond a configured gate, the gate moves out to the static scene's
 //! extent plus the margin the configured gate has over the AWR1843's field of view.
 
-use crate::preprocess::PointFilterConfig;
+use crate::preprocess::{azimuth_elevation, PointFilterConfig};
 use sensors::RadarPoint;
 
 /// Width of a bin of the |angle| histograms, degrees.
@@ -37,10 +37,8 @@ pub struct AngleGates {
 impl AngleGates {
     /// Whether a point's measured direction (radar frame) lies within both gates.
     pub fn admit(&self, point: &RadarPoint) -> bool {
-        let p = &point.position;
-        let azimuth = p.y.atan2(p.x).to_degrees().abs();
-        let elevation = p.z.atan2(p.x.hypot(p.y)).to_degrees().abs();
-        azimuth <= self.azimuth_deg && elevation <= self.elevation_deg
+        let (azimuth, elevation) = azimuth_elevation(&point.position);
+        azimuth.abs().to_degrees() <= self.azimuth_deg && elevation.abs().to_degrees() <= self.elevation_deg
     }
 }
 
@@ -108,9 +106,9 @@ impl FieldOfView {
         for extent in [&mut self.azimuth, &mut self.elevation] {
             extent.counts.iter_mut().for_each(|c| *c *= keep);
         }
-        for p in within.iter().chain(beyond).map(|p| &p.position) {
-            self.azimuth.add(p.y.atan2(p.x).to_degrees());
-            self.elevation.add(p.z.atan2(p.x.hypot(p.y)).to_degrees());
+        for (azimuth, elevation) in within.iter().chain(beyond).map(|p| azimuth_elevation(&p.position)) {
+            self.azimuth.add(azimuth.to_degrees());
+            self.elevation.add(elevation.to_degrees());
         }
     }
 

@@ -209,9 +209,10 @@ impl DopplerStage {
         report.set("azimuth_gate_deg", gates.azimuth_deg);
         report.set("elevation_gate_deg", gates.elevation_deg);
         if gates != configured {
-            let (admitted, beyond) = std::mem::take(&mut scan.outside_angles).into_iter().partition(|p| gates.admit(p));
+            let (admitted, beyond): (Vec<RadarPoint>, _) =
+                std::mem::take(&mut scan.outside_angles).into_iter().partition(|p| gates.admit(p));
             scan.outside_angles = beyond;
-            scan.points.extend::<Vec<RadarPoint>>(admitted);
+            scan.points.extend(admitted);
         }
     }
 
